@@ -1,0 +1,26 @@
+PY ?= python3
+VENV := .venv
+BIN := $(VENV)/bin
+STAMP := $(VENV)/.installed
+
+.PHONY: install demo test bench clean
+
+install: $(STAMP)
+
+$(STAMP): pyproject.toml
+	$(PY) -m venv $(VENV)
+	$(BIN)/pip install --quiet --upgrade pip
+	$(BIN)/pip install --quiet -e '.[test]'
+	touch $(STAMP)
+
+demo: install
+	$(BIN)/kinecal demo --out demo-output
+
+test: install
+	MPLBACKEND=Agg $(BIN)/python -m pytest
+
+bench: install
+	$(BIN)/pip install --quiet -e '.[bench]'
+
+clean:
+	rm -rf $(VENV) demo-output build src/*.egg-info

@@ -1,0 +1,292 @@
+"""Measurements: joint readings with measured points or frames, and their CSV files."""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+import re
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ._errors import InputError
+from ._model import JointType, _suggest
+from ._transforms import matrix_from_rotvec
+
+LENGTH_UNITS = {"m": 1.0, "mm": 1e-3, "cm": 1e-2}
+ANGLE_UNITS = {"rad": 1.0, "deg": math.pi / 180.0, "°": math.pi / 180.0}
+# the Universal Robots pendant's column names (joint readings) and their joint numbers
+UR_PENDANT_JOINTS = {"base": 1, "shoulder": 2, "elbow": 3, "wrist 1": 4, "wrist 2": 5, "wrist 3": 6}
+
+
+@dataclass(frozen=True, eq=False)
+class Measurements:
+    """A set of M measurements of one robot.
+
+    Attributes
+    ----------
+    q : array, shape (M, n), joint values (rad, m)
+    position : array, shape (M, 3), measured point in the measurement frame (m)
+    rotation : array, shape (M, 3, 3), measured frame orientation (identity where none)
+    has_rotation : array, shape (M,), bool: the row is a full-pose measurement
+    sigma_p : array, shape (M,), position standard deviation per axis (m)
+    sigma_r : array, shape (M,), orientation standard deviation per axis (rad)
+    rows : array, shape (M,), the data row of each measurement (1-based, after the header)
+    source : str
+    """
+
+    q: np.ndarray
+    position: np.ndarray
+    rotation: np.ndarray = None
+    has_rotation: np.ndarray = None
+    sigma_p: np.ndarray = None
+    sigma_r: np.ndarray = None
+    rows: np.ndarray = None
+    source: str = "measurements"
+    joint_names: tuple = ()
+    meta: dict = field(default_factory=dict)
+
+    def __post_init__(self):
+        q = np.atleast_2d(np.asarray(self.q, dtype=float))
+        M = q.shape[0]
+        p = np.asarray(self.position, dtype=float)
+        if p.shape != (M, 3):
+            raise InputError(f"{self.source}: positions must have shape ({M}, 3), got {p.shape}")
+        rot = self.rotation
+        has = self.has_rotation
+        if rot is None:
+            rot = np.broadcast_to(np.eye(3), (M, 3, 3)).copy()
+            has = np.zeros(M, dtype=bool) if has is None else np.asarray(has, dtype=bool)
+        else:
+            rot = np.asarray(rot, dtype=float)
+            if rot.shape != (M, 3, 3):
+                raise InputError(f"{self.source}: rotations must have shape ({M}, 3, 3), got {rot.shape}")
+            has = np.ones(M, dtype=bool) if has is None else np.asarray(has, dtype=bool)
+        for name, arr in (("joints", q), ("positions", p), ("rotations", rot)):
+            if not np.all(np.isfinite(arr)):
+                bad = int(np.argwhere(~np.isfinite(arr.reshape(M, -1)))[0, 0])
+                raise InputError(f"{self.source}: row {bad + 1}: {name} not finite")
+        sp = np.broadcast_to(np.asarray(1e-4 if self.sigma_p is None else self.sigma_p, dtype=float), (M,)).copy()
+        sr = np.broadcast_to(np.asarray(1e-3 if self.sigma_r is None else self.sigma_r, dtype=float), (M,)).copy()
+        if np.any(~(sp > 0)) or np.any(~(sr > 0)):
+            raise InputError(f"{self.source}: sigmas must be positive and finite")
+        rows = np.arange(1, M + 1) if self.rows is None else np.asarray(self.rows)
+        for k, v in (("q", q), ("position", p), ("rotation", rot), ("has_rotation", has),
+                     ("sigma_p", sp), ("sigma_r", sr), ("rows", rows)):
+            v = np.array(v)
+            v.setflags(write=False)
+            object.__setattr__(self, k, v)
+
+    def __len__(self):
+        return self.q.shape[0]
+
+    @property
+    def n_rotation(self) -> int:
+        return int(self.has_rotation.sum())
+
+    def subset(self, index) -> "Measurements":
+        """The measurements at ``index`` (indices or a boolean mask)."""
+        index = np.asarray(index)
+        if index.dtype == bool:
+            index = np.flatnonzero(index)
+        return Measurements(self.q[index], self.position[index], self.rotation[index],
+                            self.has_rotation[index], self.sigma_p[index], self.sigma_r[index],
+                            self.rows[index], self.source, self.joint_names, dict(self.meta))
+
+    def with_sigmas(self, sigma_p=None, sigma_r=None) -> "Measurements":
+        return Measurements(self.q, self.position, self.rotation, self.has_rotation,
+                            self.sigma_p if sigma_p is None else sigma_p,
+                            self.sigma_r if sigma_r is None else sigma_r,
+                            self.rows, self.source, self.joint_names, dict(self.meta))
+
+
+_UNIT_RE = re.compile(r"^(?P<name>.*?)\s*[\(\[](?P<unit>[^\)\]]*)[\)\]]\s*$")
+
+
+def _split_unit(header):
+    """``"X (mm)" -> ("x", "mm")``; ``"q1" -> ("q1", None)``."""
+    h = header.strip()
+    m = _UNIT_RE.match(h)
+    if m:
+        unit = m.group("unit").strip().lower()
+        unit = {"°": "deg", "degree": "deg", "degrees": "deg", "radian": "rad"}.get(unit, unit)
+        return m.group("name").strip(), unit
+    return h, None
+
+
+def read_measurements(path, robot, *, length_unit="m", joint_unit="rad", columns=None,
+                      text=None) -> Measurements:
+    """Measurements from a CSV file (INTERFACE.md), validated.
+
+    Parameters
+    ----------
+    path : path-like, the file (named in every message)
+    robot : Robot, whose ``joint_names`` are the joint columns
+    length_unit : "m" | "mm" | "cm", for lengths without a unit in their header
+    joint_unit : "rad" | "deg", for revolute joints without a unit in their header
+    columns : mapping, optional, canonical name (``x``, ``q1``, a joint name) -> file column
+    text : str, optional, the file's content (read from ``path`` when None)
+
+    A header cell may carry its unit, ``"X (mm)"`` or ``"Base (°)"``; the Universal Robots
+    pendant's joint names (Base, Shoulder, Elbow, Wrist 1-3) map to the joints 1-6.
+    """
+    from ._io import read_text
+    if length_unit not in LENGTH_UNITS:
+        raise InputError(f"unknown length unit {length_unit!r} (m, mm or cm)")
+    if joint_unit not in ("rad", "deg"):
+        raise InputError(f"unknown joint unit {joint_unit!r} (rad or deg)")
+    if text is None:
+        text = read_text(path)
+    reader = csv.reader(io.StringIO(text))
+    try:
+        header = next(reader)
+    except StopIteration:
+        raise InputError(f"{path}: the file is empty") from None
+    except csv.Error as exc:
+        raise InputError(f"{path}: line 1: not valid CSV ({exc})") from None
+    if not any(h.strip() for h in header):
+        raise InputError(f"{path}: line 1: the header row is empty")
+    names, units = [], []
+    for h in header:
+        nm, un = _split_unit(h)
+        names.append(nm)
+        units.append(un)
+    # canonical lookup keys: exact, then case-insensitive, then UR pendant names
+    lookup = {}
+    for i, nm in enumerate(names):
+        for key in {nm, nm.lower()}:
+            if key in lookup and lookup[key] != i and key == nm:
+                raise InputError(f"{path}: line 1: column {nm!r} appears twice")
+            lookup.setdefault(key, i)
+    n = robot.n_joints
+    for urname, j in UR_PENDANT_JOINTS.items():
+        if urname in lookup and n == 6 and robot.joint_names[j - 1] not in lookup:
+            lookup[robot.joint_names[j - 1]] = lookup[urname]
+    columns = dict(columns or {})
+
+    def col(key, required=True):
+        target = columns.get(key, key)
+        for k in (target, str(target).lower()):
+            if k in lookup:
+                return lookup[k]
+        if required:
+            raise InputError(f"{path}: line 1: missing column {target!r}"
+                             f"{_suggest(str(target), names)}")
+        return None
+
+    jcols = []
+    for jn in robot.joint_names:
+        try:
+            jcols.append(col(jn))
+        except InputError:
+            present = [nm for nm in names if re.fullmatch(r"q\d+", nm)]
+            if present and jn not in lookup:
+                raise InputError(f"{path}: line 1: the robot {robot.name!r} has {n} joints "
+                                 f"({', '.join(robot.joint_names)}) but the file has joint columns "
+                                 f"{', '.join(present)}") from None
+            raise
+    extra_q = [nm for nm in names if re.fullmatch(r"q\d+", nm) and int(nm[1:]) > n]
+    if extra_q and all(re.fullmatch(r"q\d+", jn) for jn in robot.joint_names):
+        raise InputError(f"{path}: line 1: the robot {robot.name!r} has {n} joints but the file "
+                         f"has joint columns up to {extra_q[-1]}")
+    pcols = [col(k) for k in ("x", "y", "z")]
+    rcols = [col(k, required=False) for k in ("rx", "ry", "rz")]
+    if any(c is not None for c in rcols) and not all(c is not None for c in rcols):
+        missing = [k for k, c in zip(("rx", "ry", "rz"), rcols) if c is None]
+        raise InputError(f"{path}: line 1: orientation needs rx, ry and rz; missing {', '.join(missing)}")
+    has_rot_cols = rcols[0] is not None
+    sp_col = col("sigma_p", required=False)
+    sr_col = col("sigma_r", required=False)
+
+    def scale(i, kind):
+        unit = units[i]
+        if kind == "length":
+            unit = unit or length_unit
+            if unit not in LENGTH_UNITS:
+                raise InputError(f"{path}: line 1: column {header[i]!r}: unknown length unit {unit!r}")
+            return LENGTH_UNITS[unit]
+        unit = unit or (joint_unit if kind == "joint" else "rad")
+        if unit not in ANGLE_UNITS:
+            raise InputError(f"{path}: line 1: column {header[i]!r}: unknown angle unit {unit!r}")
+        return ANGLE_UNITS[unit]
+
+    jscale = [scale(c, "joint" if robot.joint_types[k] is JointType.REVOLUTE else "length")
+              for k, c in enumerate(jcols)]
+    pscale = [scale(c, "length") for c in pcols]
+    rscale = [scale(c, "rotation") for c in rcols] if has_rot_cols else []
+    width = len(header)
+    Q, P, Rv, HR, SP, SR, ROWS = [], [], [], [], [], [], []
+
+    def num(cell, line, i):
+        s = cell.strip()
+        try:
+            v = float(s)
+        except ValueError:
+            raise InputError(f"{path}: line {line}: column {header[i].strip()!r}: "
+                             f"{cell!r} is not a number") from None
+        if not math.isfinite(v):
+            raise InputError(f"{path}: line {line}: column {header[i].strip()!r}: {cell.strip()} is not finite")
+        return v
+
+    line = 1
+    try:
+        for line_no, row in enumerate(reader, start=2):
+            line = line_no
+            if not row or all(not c.strip() for c in row):
+                continue
+            if len(row) != width:
+                raise InputError(f"{path}: line {line}: {len(row)} cells, the header has {width}")
+            Q.append([num(row[c], line, c) * s for c, s in zip(jcols, jscale)])
+            P.append([num(row[c], line, c) * s for c, s in zip(pcols, pscale)])
+            if has_rot_cols:
+                cells = [row[c].strip() for c in rcols]
+                if all(not c for c in cells):
+                    Rv.append([0.0, 0.0, 0.0])
+                    HR.append(False)
+                else:
+                    Rv.append([num(row[c], line, c) * s for c, s in zip(rcols, rscale)])
+                    HR.append(True)
+            if sp_col is not None:
+                v = num(row[sp_col], line, sp_col) * scale(sp_col, "length")
+                if v <= 0:
+                    raise InputError(f"{path}: line {line}: sigma_p must be positive")
+                SP.append(v)
+            if sr_col is not None:
+                v = num(row[sr_col], line, sr_col) * scale(sr_col, "rotation")
+                if v <= 0:
+                    raise InputError(f"{path}: line {line}: sigma_r must be positive")
+                SR.append(v)
+            ROWS.append(line - 1)
+    except csv.Error as exc:
+        raise InputError(f"{path}: line {line}: not valid CSV ({exc})") from None
+    if not Q:
+        raise InputError(f"{path}: no data rows after the header")
+    M = len(Q)
+    rot = matrix_from_rotvec(np.array(Rv)) if has_rot_cols else None
+    meta = {"length_unit": length_unit, "joint_unit": joint_unit}
+    return Measurements(np.array(Q), np.array(P), rot,
+                        np.array(HR, dtype=bool) if has_rot_cols else None,
+                        np.array(SP) if SP else None, np.array(SR) if SR else None,
+                        np.array(ROWS), str(path), tuple(robot.joint_names), meta)
+
+
+def write_measurements(path, data: Measurements, joint_names=None, extra=None) -> None:
+    """Write measurements as CSV in SI units (``q..., x, y, z[, rx, ry, rz]``), atomically."""
+    from ._io import write_atomic
+    from ._transforms import rotvec_from_matrix
+    names = list(joint_names or data.joint_names or [f"q{i + 1}" for i in range(data.q.shape[1])])
+    cols = names + ["x", "y", "z"]
+    blocks = [data.q, data.position]
+    if data.n_rotation:
+        cols += ["rx", "ry", "rz"]
+        blocks.append(rotvec_from_matrix(data.rotation))
+    for k, v in (extra or {}).items():
+        cols.append(k)
+        blocks.append(np.asarray(v, dtype=float).reshape(len(data), -1))
+    table = np.hstack(blocks)
+    buf = io.StringIO()
+    buf.write(",".join(cols) + "\n")
+    for r in table:
+        buf.write(",".join(repr(float(v)) for v in r) + "\n")
+    write_atomic(path, buf.getvalue())

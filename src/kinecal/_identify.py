@@ -1,0 +1,567 @@
+"""Identification: residuals, identifiability, Levenberg-Marquardt and Gauss-Newton.
+
+Weighted residuals, one block per measurement type (docs/conventions.md)::
+
+    r_p = (p_model(q) - p_measured) / sigma_p                 shape (M, 3)
+    r_R = log(R_model(q) R_measured^T) / sigma_r               shape (K, 3), K full-pose rows
+
+and the Jacobian of ``r`` by the parameters ``x``: the identification Jacobian's position
+rows, and ``J_l^{-1}(r_R)`` times its orientation rows (exact, not only at r = 0).
+"""
+
+from __future__ import annotations
+
+import time
+import warnings as _warnings
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ._errors import ComputationError, InputError
+from ._kinematics import identification_jacobian
+from ._model import Convention, Robot
+from ._transforms import left_jacobian_inverse, rotvec_from_matrix
+
+METHODS = ("lm", "gauss-newton")
+LOSSES = ("linear", "huber", "soft_l1")
+DEPENDENCY_TOL = 1e-8    # relative residual of a unit column after projection: structural
+ILL_CONDITIONED = 1e4    # condition number of the column-scaled Jacobian that earns a warning
+
+
+# -- residuals ---------------------------------------------------------------------------------
+def residuals(robot: Robot, data, *, jacobian=True):
+    """Weighted residuals of a model against measurements, and their Jacobian.
+
+    Parameters
+    ----------
+    robot : Robot with E parameters
+    data : Measurements with M rows, K of them full-pose
+
+    Returns
+    -------
+    r : array, shape (3M + 3K,), position block (row-major) then orientation block
+    J : array, shape (3M + 3K, E), or None without ``jacobian``
+    """
+    has = data.has_rotation
+    need_rot = bool(has.any())
+    if jacobian:
+        T, Jfull = identification_jacobian(robot, data.q, orientation=need_rot)
+    else:
+        from ._kinematics import forward_kinematics
+        T = forward_kinematics(robot, data.q)
+        Jfull = None
+    rp = (T[:, :3, 3] - data.position) / data.sigma_p[:, None]
+    parts = [rp.ravel()]
+    jparts = []
+    if jacobian:
+        jparts.append((Jfull[:, :3] / data.sigma_p[:, None, None]).reshape(-1, Jfull.shape[-1]))
+    if need_rot:
+        Rm = T[has, :3, :3]
+        rr = rotvec_from_matrix(Rm @ np.swapaxes(data.rotation[has], 1, 2))
+        parts.append((rr / data.sigma_r[has, None]).ravel())
+        if jacobian:
+            Jr = left_jacobian_inverse(rr) @ Jfull[has, 3:]
+            jparts.append((Jr / data.sigma_r[has, None, None]).reshape(-1, Jfull.shape[-1]))
+    r = np.concatenate(parts)
+    return r, (np.vstack(jparts) if jacobian else None)
+
+
+def row_errors(robot: Robot, data):
+    """Unweighted errors per measurement.
+
+    Returns
+    -------
+    pos : array, shape (M,), position error norm (m)
+    ang : array, shape (M,), orientation error angle (rad), NaN where not measured
+    """
+    from ._kinematics import forward_kinematics
+    T = forward_kinematics(robot, data.q)
+    pos = np.linalg.norm(T[:, :3, 3] - data.position, axis=1)
+    ang = np.full(len(data), np.nan)
+    if data.n_rotation:
+        h = data.has_rotation
+        ang[h] = np.linalg.norm(rotvec_from_matrix(T[h, :3, :3] @ np.swapaxes(data.rotation[h], 1, 2)), axis=1)
+    return pos, ang
+
+
+def _row_norms(r, data):
+    """Per measurement, the squared norm of its weighted residuals and their count."""
+    M = len(data)
+    d2 = np.sum(r[:3 * M].reshape(M, 3) ** 2, axis=1)
+    dof = np.full(M, 3)
+    if data.n_rotation:
+        rr = r[3 * M:].reshape(-1, 3)
+        d2[data.has_rotation] += np.sum(rr ** 2, axis=1)
+        dof[data.has_rotation] += 3
+    return d2, dof
+
+
+# -- identifiability ---------------------------------------------------------------------------
+def preference_order(robot: Robot, names) -> list:
+    """Order in which parameters are admitted into the identified set.
+
+    Base, then tool, then joint parameters in chain order; last the ones that are only a
+    fallback: Hayati's ``beta_i`` of links whose axes are not parallel, and ``d_i`` of links
+    whose axes are (Hayati: ``beta_i`` replaces ``d_i`` there).
+    """
+    names = list(names)
+    parallel = set(robot.parallel)
+    head, tail = [], []
+    for n in robot.param_names:
+        if n not in names:
+            continue
+        if robot.convention is Convention.STANDARD and not n.startswith(("base.", "tool.")):
+            key = n.rstrip("0123456789")
+            i = int(n[len(key):])
+            if (key == "beta" and i not in parallel) or (key == "d" and i in parallel):
+                tail.append(n)
+                continue
+        head.append(n)
+    base = [n for n in head if n.startswith("base.")]
+    tool = [n for n in head if n.startswith("tool.")]
+    rest = [n for n in head if not n.startswith(("base.", "tool."))]
+    return base + tool + rest + tail
+
+
+@dataclass(frozen=True)
+class Identifiability:
+    """Which parameters a pose set can identify.
+
+    Attributes
+    ----------
+    identified : tuple of str, in preference order
+    unidentifiable : dict name -> reason (for every candidate not identified)
+    rank : int, numerical rank of the column-scaled Jacobian of the candidates
+    condition_number : float, of the column-scaled Jacobian of the identified set
+    singular_values : array, of the column-scaled Jacobian of the identified set
+    weak_directions : list of dict (name -> component), the right singular vectors of the
+        smallest singular values where the condition number is large
+    """
+
+    identified: tuple
+    unidentifiable: dict
+    rank: int
+    condition_number: float
+    singular_values: np.ndarray
+    weak_directions: list = field(default_factory=list)
+
+
+def identifiability(robot: Robot, data, free=None, *, J=None, tol=DEPENDENCY_TOL) -> Identifiability:
+    """The identifiable subset of ``free`` by ordered, column-scaled Gram-Schmidt.
+
+    Columns are scaled to unit norm, then admitted in :func:`preference_order`; a column
+    whose component outside the span of those already admitted is below ``tol`` is held, and
+    the admitted parameters it is a combination of are named.
+    """
+    names = list(robot.param_names)
+    free = list(names if free is None else free)
+    if J is None:
+        _, J = residuals(robot, data)
+    order = preference_order(robot, free)
+    cols = {n: J[:, names.index(n)] for n in order}
+    norms = {n: np.linalg.norm(c) for n, c in cols.items()}
+    scale = max(norms.values()) if norms else 1.0
+    Q = []
+    chosen, held = [], {}
+    for n in order:
+        if norms[n] <= 1e-12 * scale:
+            held[n] = "no effect on the measurements"
+            continue
+        v = cols[n] / norms[n]
+        w = v.copy()
+        for _ in range(2):  # twice is enough (Kahan-Parlett)
+            for qv in Q:
+                w -= (qv @ w) * qv
+        res = np.linalg.norm(w)
+        if res < tol:
+            A = np.column_stack([cols[c] / norms[c] for c in chosen])
+            coef = np.linalg.lstsq(A, v, rcond=None)[0]
+            big = np.argsort(-np.abs(coef))
+            partners = [chosen[i] for i in big if abs(coef[i]) > 0.05 * np.abs(coef).max()][:4]
+            held[n] = "indistinguishable from " + ", ".join(partners)
+            continue
+        Q.append(w / res)
+        chosen.append(n)
+    if chosen:
+        A = np.column_stack([cols[c] / norms[c] for c in chosen])
+        _, s, Vt = np.linalg.svd(A, full_matrices=False)
+        cond = float(s[0] / s[-1]) if s[-1] > 0 else np.inf
+    else:
+        s, Vt, cond = np.zeros(0), np.zeros((0, 0)), np.inf
+    weak = []
+    if cond > ILL_CONDITIONED:
+        for i in range(len(s) - 1, -1, -1):
+            if s[0] / s[i] <= ILL_CONDITIONED:
+                break
+            v = Vt[i]
+            top = np.argsort(-np.abs(v))[:4]
+            weak.append({chosen[t]: float(v[t]) for t in top if abs(v[t]) > 0.1})
+    return Identifiability(tuple(chosen), held, len(chosen), cond, s, weak)
+
+
+# -- the result --------------------------------------------------------------------------------
+@dataclass(frozen=True, eq=False)
+class CalibrationResult:
+    """A calibration, with the fields of ``scipy.optimize.OptimizeResult`` that apply.
+
+    Attributes
+    ----------
+    x : array, shape (p,), the identified parameters' values (SI)
+    cost : float, half the sum of squared weighted residuals at the solution
+    status, message, success, nfev, njev : as scipy's
+    robot, nominal : Robot, the calibrated and the starting model
+    identified : tuple of str (p names), fixed : tuple of str (held, given or not identifiable)
+    unidentifiable : dict name -> why it was held
+    corrections : dict name -> identified minus starting value (SI), every parameter
+    std_errors : dict name -> standard error (SI) of each identified parameter
+    covariance, correlation : arrays, shape (p, p), over ``identified``
+    rank, condition_number, singular_values : of the column-scaled Jacobian
+    sigma : float, the a-posteriori scale of the weighted residuals
+    errors_before, errors_after : arrays, shape (M,), position error per row (m)
+    outliers : tuple of int, 0-based row indices flagged as outliers
+    warnings : tuple of str
+    """
+
+    x: np.ndarray
+    cost: float
+    status: int
+    message: str
+    success: bool
+    nfev: int
+    njev: int
+    robot: Robot
+    nominal: Robot
+    identified: tuple
+    fixed: tuple
+    unidentifiable: dict
+    corrections: dict
+    std_errors: dict
+    covariance: np.ndarray
+    correlation: np.ndarray
+    rank: int
+    condition_number: float
+    singular_values: np.ndarray
+    sigma: float
+    errors_before: np.ndarray
+    errors_after: np.ndarray
+    angle_errors_before: np.ndarray
+    angle_errors_after: np.ndarray
+    outliers: tuple
+    method: str
+    loss: str
+    warnings: tuple = ()
+    weak_directions: list = field(default_factory=list)
+    registration: str = ""
+    elapsed_s: float = 0.0
+    used_rows: np.ndarray = None
+
+    @property
+    def rms_mm(self):
+        e = self.errors_after[self.used_rows] if self.used_rows is not None else self.errors_after
+        return float(np.sqrt(np.mean(e ** 2)) * 1e3)
+
+    def summary(self) -> dict:
+        """Plain numbers (JSON-ready) of the fit."""
+        used = self.used_rows if self.used_rows is not None else np.arange(len(self.errors_after))
+        ea, eb = self.errors_after[used], self.errors_before[used]
+        out = {
+            "success": bool(self.success), "status": int(self.status), "message": self.message,
+            "method": self.method, "loss": self.loss, "nfev": int(self.nfev),
+            "n": int(len(self.errors_after)), "n_used": int(len(used)),
+            "rank": int(self.rank), "condition_number": float(self.condition_number),
+            "identified": list(self.identified), "fixed": list(self.fixed),
+            "unidentifiable": dict(self.unidentifiable),
+            "rms_mm": float(np.sqrt(np.mean(ea ** 2)) * 1e3), "mean_mm": float(ea.mean() * 1e3),
+            "max_mm": float(ea.max() * 1e3),
+            "before_rms_mm": float(np.sqrt(np.mean(eb ** 2)) * 1e3),
+            "before_mean_mm": float(eb.mean() * 1e3), "before_max_mm": float(eb.max() * 1e3),
+            "sigma": float(self.sigma), "outliers": [int(i) for i in self.outliers],
+            "warnings": list(self.warnings), "registration": self.registration,
+            "elapsed_s": float(self.elapsed_s),
+            "parameters": {n: {"value": float(self.robot.param(n)),
+                               "correction": float(self.corrections[n]),
+                               **({"std_error": float(self.std_errors[n])} if n in self.std_errors else {})}
+                           for n in self.identified},
+        }
+        aa = self.angle_errors_after[used]
+        if np.any(np.isfinite(aa)):
+            out["mean_deg"] = float(np.degrees(np.nanmean(aa)))
+            out["max_deg"] = float(np.degrees(np.nanmax(aa)))
+        return out
+
+
+# -- registration ------------------------------------------------------------------------------
+def register_frames(robot: Robot, data, *, estimate_tool=True, iterations=20):
+    """Closed-form start for the base (and tool point): Kabsch against the model's points,
+    alternated with the linear least squares for the tool point.
+
+    Returns
+    -------
+    Robot with the base (and tool translation) set
+    """
+    from ._kinematics import forward_kinematics
+    r = robot
+    for _ in range(iterations):
+        flange = forward_kinematics(r.with_frame("base", np.eye(4)).with_frame("tool", np.eye(4)), data.q)
+        t = r.frame("tool")[:3, 3]
+        pts = flange[:, :3, :3] @ t + flange[:, :3, 3]
+        B = _kabsch(pts, data.position)
+        r_new = r.with_frame("base", B)
+        if estimate_tool:
+            # p_meas = R_B (R_F t + p_F) + p_B  ->  (R_B R_F) t = p_meas - p_B - R_B p_F
+            A = (B[:3, :3] @ flange[:, :3, :3]).reshape(-1, 3)
+            b = (data.position - B[:3, 3] - flange[:, :3, 3] @ B[:3, :3].T).ravel()
+            t_new = np.linalg.lstsq(A, b, rcond=None)[0]
+            Tt = r.frame("tool")
+            Tt[:3, 3] = t_new
+            r_new = r_new.with_frame("tool", Tt)
+        if np.allclose(r_new.params, r.params, atol=1e-12):
+            r = r_new
+            break
+        r = r_new
+    return r
+
+
+def _kabsch(src, dst):
+    from ._transforms import kabsch
+    return kabsch(src, dst)
+
+
+# -- calibration -------------------------------------------------------------------------------
+def _check_data(robot, data):
+    if data.q.shape[1] != robot.n_joints:
+        raise InputError(f"{data.source}: {data.q.shape[1]} joint columns, robot {robot.name!r} has {robot.n_joints}")
+
+
+def robust_sigma(r, data):
+    """MAD-based scale of the weighted residuals (1 where the assumed sigmas are right)."""
+    s = 1.4826 * np.median(np.abs(r - np.median(r)))
+    return float(s) if s > 0 else float(np.sqrt(np.mean(r ** 2)) or 1.0)
+
+
+def flag_outliers(r, data, sigma, p_quantile=0.999):
+    """Rows whose weighted residual norm exceeds the chi-square quantile at scale sigma."""
+    from scipy.stats import chi2
+    d2, dof = _row_norms(r, data)
+    lim = chi2.ppf(p_quantile, dof)
+    return np.flatnonzero(d2 / sigma ** 2 > lim)
+
+
+def calibrate(robot: Robot, data, *, fix=(), free=None, method="lm", loss="linear",
+              prior_sigma_length=None, prior_sigma_angle=None, register=True,
+              drop_outliers=False, max_iterations=200, outlier_quantile=0.999) -> CalibrationResult:
+    """Identify a robot's parameters from measurements.
+
+    Parameters
+    ----------
+    robot : Robot, the nominal model and starting point
+    data : Measurements
+    fix : sequence of str, parameter names, groups (``base``, ``tool``, ``joints``,
+        ``offsets``, ``jointN``) or globs held at their given values
+    free : sequence of str, optional; when given, only these are candidates
+    method : ``"lm"`` (Levenberg-Marquardt, default) or ``"gauss-newton"`` (the seed's
+        iterated ``Delta = J^+ dT``)
+    loss : ``"linear"``, ``"huber"`` or ``"soft_l1"``; robust losses use a scale from the
+        median absolute deviation of a first linear fit
+    prior_sigma_length, prior_sigma_angle : float, optional (m, rad): a Gaussian prior
+        centred on the starting values of the joint parameters (regularisation)
+    register : bool, start the base (and tool point) from a closed-form registration when
+        that lowers the cost
+    drop_outliers : bool, refit once without the rows flagged as outliers
+    """
+    t0 = time.perf_counter()
+    if method not in METHODS:
+        raise InputError(f"unknown method {method!r} ({', '.join(METHODS)})")
+    if loss not in LOSSES:
+        raise InputError(f"unknown loss {loss!r} ({', '.join(LOSSES)})")
+    if method == "gauss-newton" and loss != "linear":
+        raise InputError("the gauss-newton method takes only the linear loss")
+    _check_data(robot, data)
+    names = list(robot.param_names)
+    held_given = set(robot.select(fix)) if fix else set()
+    candidates = [n for n in (robot.select(free) if free is not None else names) if n not in held_given]
+    if not data.n_rotation:
+        pass  # orientation-only parameters are found to have no effect by identifiability
+    nominal = robot
+    start = robot
+    registration = ""
+    base_free = all(f"base.{k}" in candidates for k in ("x", "y", "z", "yaw", "pitch", "roll"))
+    if register and base_free and len(data) >= 3:
+        tool_free = all(f"tool.{k}" in candidates for k in ("x", "y", "z"))
+        try:
+            reg = register_frames(robot, data, estimate_tool=tool_free)
+            c0 = np.sum(residuals(robot, data, jacobian=False)[0] ** 2)
+            c1 = np.sum(residuals(reg, data, jacobian=False)[0] ** 2)
+            if c1 < c0:
+                start = reg
+                registration = "base" + (" and tool point" if tool_free else "") + " from closed-form registration"
+        except np.linalg.LinAlgError:
+            pass
+    rows = np.arange(len(data))
+    result = _solve(nominal, start, data, candidates, held_given, method, loss,
+                    prior_sigma_length, prior_sigma_angle, max_iterations, outlier_quantile)
+    if drop_outliers and len(result["outliers"]):
+        keep = np.setdiff1d(rows, result["outliers"])
+        result2 = _solve(nominal, start, data.subset(keep), candidates, held_given, method, loss,
+                         prior_sigma_length, prior_sigma_angle, max_iterations, outlier_quantile)
+        result2["outliers"] = result["outliers"]
+        result2["used_rows"] = keep
+        result = result2
+    calibrated = result["robot"]
+    eb, ab = row_errors(nominal, data)
+    ea, aa = row_errors(calibrated, data)
+    x_all = calibrated.params
+    corrections = dict(zip(names, x_all - nominal.params))
+    fixed = tuple(n for n in names if n not in result["identified"])
+    unid = dict(result["unidentifiable"])
+    for n in names:
+        if n not in result["identified"] and n not in unid:
+            unid.setdefault(n, "held by the user" if n in held_given else "not a candidate")
+    warns = list(result["warnings"])
+    if len(result["outliers"]):
+        warns.append(f"{len(result['outliers'])} rows look like outliers (0-based: "
+                     f"{', '.join(map(str, result['outliers'][:10]))}{'...' if len(result['outliers']) > 10 else ''})"
+                     + ("" if drop_outliers or loss != "linear" else "; consider --loss huber or --drop-outliers"))
+    return CalibrationResult(
+        x=result["x"], cost=result["cost"], status=result["status"], message=result["message"],
+        success=result["success"], nfev=result["nfev"], njev=result["njev"], robot=calibrated,
+        nominal=nominal, identified=tuple(result["identified"]), fixed=fixed, unidentifiable=unid,
+        corrections=corrections, std_errors=result["std_errors"], covariance=result["covariance"],
+        correlation=result["correlation"], rank=result["rank"], condition_number=result["cond"],
+        singular_values=result["singular_values"], sigma=result["sigma"], errors_before=eb,
+        errors_after=ea, angle_errors_before=ab, angle_errors_after=aa,
+        outliers=tuple(int(i) for i in result["outliers"]), method=method, loss=loss,
+        warnings=tuple(warns), weak_directions=result["weak"], registration=registration,
+        elapsed_s=time.perf_counter() - t0, used_rows=result.get("used_rows"))
+
+
+def _prior_rows(robot, idx, x0, s_len, s_ang):
+    if s_len is None and s_ang is None:
+        return None
+    names = robot.param_names
+    is_ang = robot.is_angle
+    w = np.zeros(len(idx))
+    for k, i in enumerate(idx):
+        if names[i].startswith(("base.", "tool.")):
+            continue
+        s = s_ang if is_ang[i] else s_len
+        if s is not None:
+            if not s > 0:
+                raise InputError("prior sigmas must be positive")
+            w[k] = 1.0 / s
+    return w
+
+
+def _solve(nominal, start, data, candidates, held_given, method, loss, s_len, s_ang, max_iter,
+           outlier_quantile):
+    from scipy.optimize import least_squares
+    names = list(nominal.param_names)
+    r0, J0 = residuals(start, data)
+    ident = identifiability(start, data, candidates, J=J0)
+    if not ident.identified:
+        raise InputError(f"{data.source}: the data identify no parameter "
+                         f"({len(data)} rows; {len(candidates)} candidates)")
+    idx = np.array([names.index(n) for n in ident.identified])
+    x_start = start.params
+    prior_center = nominal.params[idx]
+    pw = _prior_rows(nominal, idx, x_start, s_len, s_ang)
+    n_rows = len(r0)
+    if n_rows < len(idx):
+        raise InputError(f"{data.source}: {len(data)} rows give {n_rows} equations for "
+                         f"{len(idx)} parameters")
+
+    def model(xs):
+        x = x_start.copy()
+        x[idx] = xs
+        return start.with_params(x)
+
+    def fun(xs):
+        r, _ = residuals(model(xs), data, jacobian=False)
+        if pw is not None:
+            r = np.concatenate([r, pw * (xs - prior_center)])
+        return r
+
+    def jac(xs):
+        _, J = residuals(model(xs), data)
+        J = J[:, idx]
+        if pw is not None:
+            J = np.vstack([J, np.diag(pw)])
+        return J
+
+    xs0 = x_start[idx]
+    nfev = njev = 0
+    status, message, success = 0, "", False
+    if method == "lm" or loss != "linear":
+        def solve(loss_, f_scale):
+            m = "lm" if loss_ == "linear" and len(fun(xs0)) >= len(xs0) else "trf"
+            with _warnings.catch_warnings():
+                _warnings.simplefilter("ignore", RuntimeWarning)
+                return least_squares(fun, xs0 if loss_ == "linear" else sol.x, jac=jac, method=m,
+                                     x_scale="jac", loss=loss_, f_scale=f_scale,
+                                     ftol=1e-15, xtol=1e-15, gtol=1e-15,
+                                     max_nfev=max_iter * (len(xs0) + 1) if m == "lm" else max_iter)
+        sol = None
+        sol = solve("linear", 1.0)
+        nfev, njev = sol.nfev, (sol.njev or 0)
+        if loss != "linear":
+            rr = sol.fun[:n_rows]
+            scale = robust_sigma(rr, data)
+            sol = solve(loss, 1.345 * scale if loss == "huber" else scale)
+            nfev += sol.nfev
+            njev += sol.njev or 0
+        xs = sol.x
+        status, message = int(sol.status), str(sol.message)
+        success = sol.status > 0
+    else:
+        xs = xs0.copy()
+        status, message = 0, "the maximum number of iterations was reached"
+        for it in range(1, max_iter + 1):
+            r = fun(xs)
+            J = jac(xs)
+            nfev += 1
+            njev += 1
+            dx = -np.linalg.pinv(J) @ r
+            xs = xs + dx
+            if np.linalg.norm(dx) <= 1e-13 * (1.0 + np.linalg.norm(xs)):
+                status, message = 2, f"the step fell below 1e-13 after {it} iterations"
+                break
+        success = status > 0
+    if not np.all(np.isfinite(xs)):
+        raise ComputationError(f"{method}: the solution diverged (non-finite parameters); "
+                               "try --loss huber or a better starting model")
+    calibrated = model(xs)
+    r, J = residuals(calibrated, data)
+    J = J[:, idx]
+    dof = max(n_rows - len(idx), 1)
+    sigma_ls = float(np.sqrt(np.sum(r ** 2) / dof))
+    sigma_rob = robust_sigma(r, data)
+    outliers = flag_outliers(r, data, sigma_rob if loss != "linear" else min(sigma_rob, sigma_ls),
+                             outlier_quantile) if n_rows > len(idx) + 3 else np.array([], dtype=int)
+    if loss != "linear" and len(outliers):
+        inl = np.ones(len(data), bool)
+        inl[outliers] = False
+        mask = np.concatenate([np.repeat(inl, 3), np.repeat(inl[data.has_rotation], 3)])
+        Jc, rc = J[mask], r[mask]
+        sigma = float(np.sqrt(np.sum(rc ** 2) / max(len(rc) - len(idx), 1)))
+    else:
+        Jc, sigma = J, sigma_ls
+    H = Jc.T @ Jc
+    if pw is not None:
+        H = H + np.diag(pw ** 2)
+    cov = sigma ** 2 * np.linalg.pinv(H)
+    se = np.sqrt(np.clip(np.diag(cov), 0, None))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        corr = cov / np.outer(se, se)
+    warns = []
+    if ident.weak_directions:
+        dirs = "; ".join(" + ".join(f"{v:+.2f} {k}" for k, v in d.items()) for d in ident.weak_directions[:3])
+        warns.append(f"poorly conditioned (condition number {ident.condition_number:.3g}): weak directions {dirs}")
+    if not success:
+        warns.append(f"{method} did not converge: {message}")
+    cost = 0.5 * float(np.sum(r ** 2))
+    return {"x": xs, "cost": cost, "status": status, "message": message, "success": success,
+            "nfev": nfev, "njev": njev, "robot": calibrated, "identified": ident.identified,
+            "unidentifiable": ident.unidentifiable, "std_errors": dict(zip(ident.identified, se)),
+            "covariance": cov, "correlation": corr, "rank": ident.rank, "cond": ident.condition_number,
+            "singular_values": ident.singular_values, "sigma": sigma, "outliers": outliers,
+            "warnings": warns, "weak": ident.weak_directions}

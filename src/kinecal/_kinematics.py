@@ -1,0 +1,251 @@
+"""Forward kinematics and the identification Jacobian of a chain, batched.
+
+The chain ``T = X_1 ... X_E`` is compiled once per robot into segments: constant
+transforms between joints, each joint turned into a rotation about (or a translation along)
+its local ``z`` by a constant change of frame ``P`` (``Rot(u, q) = P Rz(q) P^T``).
+
+The derivative of the measured pose by the parameter ``c_k`` of element ``k`` is the unit
+twist of that element carried to the measurement frame: with ``G_k`` the world pose of the
+frame the element acts in, ``w = R_{G_k} u_k`` and ``o = p_{G_k}``::
+
+    rotation:     dp/dc = w x (p - o),   dphi/dc = w
+    translation:  dp/dc = w,             dphi/dc = 0
+
+where ``dphi`` is the orientation error in the measurement frame (``dR = [dphi]x R``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ._errors import InputError
+from ._transforms import matrix_from_axis_angle
+
+_Z = np.array([0.0, 0.0, 1.0])
+
+
+@dataclass(frozen=True)
+class _Compiled:
+    """Segments of a chain: see the module docstring."""
+
+    seg_const: tuple      # (n+1) arrays (4,4): from joint s's folded frame to joint s+1's folded axis
+    joint_rot: np.ndarray  # (n,) bool: revolute (Rz) or prismatic (Tz) after folding
+    joint_offset: np.ndarray  # (n,) the driven element's constant
+    # per segment s: element indices in it (incl. the driven element at its end), their axis
+    # and origin relative to the folded frame at the segment's start
+    seg_elems: tuple
+    seg_axes: tuple
+    seg_origins: tuple
+    elem_rot: np.ndarray  # (E,) bool
+    joint_unfold: tuple   # (n,) arrays (4,4): P_j^T, folded frame -> the joint's own frame
+
+
+def _frame_to_z(u):
+    """A rotation ``P`` with ``P @ z = u``."""
+    u = np.asarray(u, dtype=float)
+    u = u / np.linalg.norm(u)
+    if np.allclose(u, _Z):
+        return np.eye(3)
+    if np.allclose(u, -_Z):
+        return np.diag([1.0, -1.0, -1.0])
+    k = np.cross(_Z, u)
+    s = np.linalg.norm(k)
+    return matrix_from_axis_angle(k / s, np.arctan2(s, u @ _Z))
+
+
+def compile_chain(robot) -> _Compiled:
+    from ._model import Motion, element_matrix
+
+    elements = robot.elements
+    n = robot.n_joints
+    seg_const, seg_elems, seg_axes, seg_origins = [], [], [], []
+    joint_rot = np.zeros(n, dtype=bool)
+    joint_offset = np.zeros(n)
+    unfold = []
+    P_prev_T = np.eye(4)  # P_s^T of the joint that opened this segment
+    acc = P_prev_T.copy()
+    idx, axes, origins = [], [], []
+    for k, e in enumerate(elements):
+        u = np.asarray(e.axis, dtype=float)
+        idx.append(k)
+        axes.append(acc[:3, :3] @ u)
+        origins.append(acc[:3, 3].copy())
+        if e.joint >= 0:
+            j = e.joint
+            P = np.eye(4)
+            P[:3, :3] = _frame_to_z(u)
+            seg_const.append(acc @ P)
+            joint_rot[j] = e.motion is Motion.ROTATION
+            joint_offset[j] = e.value
+            seg_elems.append(np.array(idx))
+            seg_axes.append(np.array(axes))
+            seg_origins.append(np.array(origins))
+            idx, axes, origins = [], [], []
+            acc = P.T.copy()
+            unfold.append(P.T.copy())
+        else:
+            acc = acc @ element_matrix(e, e.value)
+    seg_const.append(acc)
+    seg_elems.append(np.array(idx, dtype=int))
+    seg_axes.append(np.array(axes).reshape(-1, 3))
+    seg_origins.append(np.array(origins).reshape(-1, 3))
+    return _Compiled(tuple(seg_const), joint_rot, joint_offset, tuple(seg_elems),
+                     tuple(seg_axes), tuple(seg_origins),
+                     np.array([e.motion is Motion.ROTATION for e in elements]), tuple(unfold))
+
+
+def check_joints(robot, q, *, name="q"):
+    """Joints as a float array of shape (M, n); raises InputError on bad shape or values.
+
+    Parameters
+    ----------
+    q : array-like, shape (n,) or (M, n)
+
+    Returns
+    -------
+    q : array, shape (M, n)
+    single : bool, True where ``q`` had shape (n,)
+    """
+    q = np.asarray(q, dtype=float)
+    n = robot.n_joints
+    if q.ndim == 1 and q.shape[0] == n:
+        return q[None, :], True
+    if q.ndim != 2 or q.shape[1] != n:
+        raise InputError(f"{name}: expected shape ({n},) or (M, {n}) for robot {robot.name!r}, got {q.shape}")
+    if not np.all(np.isfinite(q)):
+        bad = int(np.argwhere(~np.isfinite(q))[0, 0])
+        raise InputError(f"{name}: row {bad} is not finite")
+    return q, False
+
+
+def _apply_const(R, p, C):
+    """``[R p] @ C`` for a batch ``R (M,3,3), p (M,3)`` and a constant ``C (4,4)``."""
+    return R @ C[:3, :3], p + R @ C[:3, 3]
+
+
+def _apply_joint(R, p, value, rot):
+    """``[R p] @ Rz(value)`` (rot) or ``@ Tz(value)``; value shape (M,)."""
+    if rot:
+        c = np.cos(value)[:, None]
+        s = np.sin(value)[:, None]
+        R2 = np.empty_like(R)
+        R2[:, :, 0] = c * R[:, :, 0] + s * R[:, :, 1]
+        R2[:, :, 1] = c * R[:, :, 1] - s * R[:, :, 0]
+        R2[:, :, 2] = R[:, :, 2]
+        return R2, p
+    return R, p + R[:, :, 2] * value[:, None]
+
+
+def _walk(robot, q, visit=None):
+    """Run the chain for joints ``q (M, n)``; ``visit(s, R, p)`` at each segment start."""
+    comp = robot._compiled
+    M = q.shape[0]
+    R = np.broadcast_to(np.eye(3), (M, 3, 3)).copy()
+    p = np.zeros((M, 3))
+    for s in range(robot.n_joints):
+        if visit is not None:
+            visit(s, R, p)
+        R, p = _apply_const(R, p, comp.seg_const[s])
+        R, p = _apply_joint(R, p, q[:, s] + comp.joint_offset[s], comp.joint_rot[s])
+    if visit is not None:
+        visit(robot.n_joints, R, p)
+    return _apply_const(R, p, comp.seg_const[-1])
+
+
+def _pack(R, p, single):
+    T = np.zeros(R.shape[:-2] + (4, 4))
+    T[..., :3, :3] = R
+    T[..., :3, 3] = p
+    T[..., 3, 3] = 1.0
+    return T[0] if single else T
+
+
+def forward_kinematics(robot, q):
+    """Pose of the measured frame, base and tool included.
+
+    Parameters
+    ----------
+    robot : Robot
+    q : array-like, shape (n,) or (M, n), joint values (rad, m)
+
+    Returns
+    -------
+    T : array, shape (4, 4) or (M, 4, 4), measurement frame <- measured frame
+    """
+    q, single = check_joints(robot, q)
+    R, p = _walk(robot, q)
+    return _pack(R, p, single)
+
+
+def positions(robot, q):
+    """Measured point, shape (M, 3), for joints of shape (M, n)."""
+    q, _ = check_joints(robot, q)
+    return _walk(robot, q)[1]
+
+
+def joint_frames(robot, q):
+    """World frames after each joint's motion (and the base before the first).
+
+    Parameters
+    ----------
+    q : array-like, shape (M, n)
+
+    Returns
+    -------
+    T : array, shape (M, n + 2, 4, 4): ``[0]`` the frame joint 1 moves in (the base),
+        ``[s]`` the frame after joint s's motion, ``[-1]`` the measured frame
+    """
+    q, _ = check_joints(robot, q)
+    comp = robot._compiled
+    out = []
+
+    def visit(s, R, p):
+        # segment start s>0 is joint s's folded frame; unfold it for the user
+        Rs, ps = (R, p) if s == 0 else _apply_const(R, p, comp.joint_unfold[s - 1])
+        out.append(_pack(Rs, ps, False))
+
+    R, p = _walk(robot, q, visit)
+    out[0] = _pack(*_apply_const(np.broadcast_to(np.eye(3), R.shape).copy(), np.zeros_like(p),
+                                 robot.frame("base")), False)
+    out.append(_pack(R, p, False))
+    return np.stack(out, axis=1)
+
+
+def identification_jacobian(robot, q, *, orientation=True):
+    """Derivative of the measured pose by every parameter, analytic.
+
+    Parameters
+    ----------
+    robot : Robot with E parameters
+    q : array-like, shape (M, n)
+    orientation : bool, include the three orientation rows
+
+    Returns
+    -------
+    T : array, shape (M, 4, 4), the measured poses
+    J : array, shape (M, 6, E) (or (M, 3, E) without orientation): rows ``dp`` (m) then
+        ``dphi`` (rad) in the measurement frame, columns in ``robot.param_names`` order
+    """
+    q, _ = check_joints(robot, q)
+    comp = robot._compiled
+    M = q.shape[0]
+    E = len(robot.elements)
+    W = np.empty((M, E, 3))
+    O = np.empty((M, E, 3))
+
+    def visit(s, R, p):
+        ids = comp.seg_elems[s]
+        if len(ids):
+            W[:, ids] = np.einsum("mij,kj->mki", R, comp.seg_axes[s])
+            O[:, ids] = np.einsum("mij,kj->mki", R, comp.seg_origins[s]) + p[:, None, :]
+
+    R, p = _walk(robot, q, visit)
+    rot = comp.elem_rot
+    J = np.zeros((M, 6 if orientation else 3, E))
+    Jp = np.where(rot[None, :, None], np.cross(W, p[:, None, :] - O), W)  # (M, E, 3)
+    J[:, :3] = np.swapaxes(Jp, 1, 2)
+    if orientation:
+        J[:, 3:] = np.swapaxes(W * rot[None, :, None], 1, 2)
+    return _pack(R, p, False), J

@@ -1,0 +1,256 @@
+"""Robot files (YAML, INTERFACE.md) in and out, and ``load_robot``."""
+
+from __future__ import annotations
+
+import math
+import os
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from ._errors import InputError
+from ._model import (AXES, Convention, Element, JointType, Motion, Robot, _suggest, dh_robot,
+                     dh_rows, frame_elements, FRAME_PARAMS)
+
+TOP_KEYS = ("name", "convention", "joints", "base", "tool", "calibration", "elements", "source",
+            "meta")
+JOINT_KEYS = ("theta", "d", "a", "alpha", "beta", "type", "limits", "name")
+CHAIN_JOINT_KEYS = ("name", "type", "limits")
+ELEMENT_KEYS = ("name", "motion", "axis", "value", "joint")
+FRAME_KEYS = ("xyz", "rpy")
+
+
+def _num(value, where):
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise InputError(f"{where}: expected a number, got {value!r}")
+    v = float(value)
+    if not math.isfinite(v):
+        raise InputError(f"{where}: {value!r} is not finite")
+    return v
+
+
+def _vec(value, n, where):
+    if not isinstance(value, (list, tuple)) or len(value) != n:
+        raise InputError(f"{where}: expected a list of {n} numbers, got {value!r}")
+    return [_num(v, f"{where}[{i}]") for i, v in enumerate(value)]
+
+
+def _check_keys(mapping, allowed, where):
+    if not isinstance(mapping, dict):
+        raise InputError(f"{where}: expected a mapping, got {type(mapping).__name__}")
+    for key in mapping:
+        if key not in allowed:
+            raise InputError(f"{where}: unknown key {key!r}{_suggest(str(key), allowed)}")
+
+
+def _frame(data, where):
+    if data is None:
+        return np.eye(4)
+    _check_keys(data, FRAME_KEYS, where)
+    from ._transforms import matrix_from_rpy
+    T = np.eye(4)
+    T[:3, 3] = _vec(data.get("xyz", [0, 0, 0]), 3, f"{where}.xyz")
+    T[:3, :3] = matrix_from_rpy(_vec(data.get("rpy", [0, 0, 0]), 3, f"{where}.rpy"))
+    return T
+
+
+def _limits(value, where):
+    lo, hi = _vec(value, 2, where) if value is not None else (-np.inf, np.inf)
+    if value is not None and not lo < hi:
+        raise InputError(f"{where}: lower limit {lo} is not below upper limit {hi}")
+    return [lo, hi]
+
+
+def robot_from_dict(data, source="robot file") -> Robot:
+    """A robot from the parsed YAML mapping of INTERFACE.md."""
+    _check_keys(data, TOP_KEYS, source)
+    conv = data.get("convention", "standard")
+    try:
+        conv = Convention(conv)
+    except ValueError:
+        raise InputError(f"{source}: key 'convention': unknown convention {conv!r} "
+                         f"(standard, modified or chain)") from None
+    joints = data.get("joints")
+    if not isinstance(joints, list) or not joints:
+        raise InputError(f"{source}: key 'joints' must be a non-empty list")
+    base = _frame(data.get("base"), f"{source}: base")
+    tool = _frame(data.get("tool"), f"{source}: tool")
+    name = str(data.get("name", Path(source).stem))
+    meta = {"source": data.get("source", source)}
+    if conv is Convention.CHAIN:
+        return _chain_from_dict(data, joints, base, tool, name, meta, source)
+    rows, types, limits, jnames = [], [], [], []
+    required = ("theta", "d", "a", "alpha")
+    for i, j in enumerate(joints, start=1):
+        where = f"{source}: joints[{i}]"
+        _check_keys(j, JOINT_KEYS, where)
+        for k in required:
+            if k not in j:
+                raise InputError(f"{where}: missing key {k!r}")
+        row = {k: _num(j[k], f"{where}.{k}") for k in required}
+        if "beta" in j:
+            row["beta"] = _num(j["beta"], f"{where}.beta")
+        rows.append(row)
+        t = j.get("type", "revolute")
+        try:
+            types.append(JointType(t))
+        except ValueError:
+            raise InputError(f"{where}.type: unknown joint type {t!r} (revolute or prismatic)") from None
+        limits.append(_limits(j.get("limits"), f"{where}.limits"))
+        jnames.append(str(j.get("name", f"q{i}")))
+    return dh_robot(rows, conv, name=name, joint_types=types, limits=limits, base=base, tool=tool,
+                    joint_names=jnames, meta=meta)
+
+
+def _chain_from_dict(data, joints, base, tool, name, meta, source):
+    jnames, types, limits = [], [], []
+    for i, j in enumerate(joints, start=1):
+        where = f"{source}: joints[{i}]"
+        _check_keys(j, CHAIN_JOINT_KEYS, where)
+        if "name" not in j:
+            raise InputError(f"{where}: missing key 'name'")
+        jnames.append(str(j["name"]))
+        try:
+            types.append(JointType(j.get("type", "revolute")))
+        except ValueError:
+            raise InputError(f"{where}.type: unknown joint type {j.get('type')!r}") from None
+        limits.append(_limits(j.get("limits"), f"{where}.limits"))
+    elems = data.get("elements")
+    if not isinstance(elems, list) or not elems:
+        raise InputError(f"{source}: a 'chain' robot needs a non-empty 'elements' list")
+    out = frame_elements("base")
+    for i, e in enumerate(elems, start=1):
+        where = f"{source}: elements[{i}]"
+        _check_keys(e, ELEMENT_KEYS, where)
+        for k in ("name", "motion", "axis"):
+            if k not in e:
+                raise InputError(f"{where}: missing key {k!r}")
+        try:
+            motion = Motion(e["motion"])
+        except ValueError:
+            raise InputError(f"{where}.motion: {e['motion']!r} is not rotation or translation") from None
+        axis = np.array(_vec(e["axis"], 3, f"{where}.axis"))
+        if abs(np.linalg.norm(axis) - 1.0) > 1e-9:
+            raise InputError(f"{where}.axis: must be a unit vector")
+        joint = -1
+        if e.get("joint") is not None:
+            if e["joint"] not in jnames:
+                raise InputError(f"{where}.joint: unknown joint {e['joint']!r}{_suggest(str(e['joint']), jnames)}")
+            joint = jnames.index(e["joint"])
+            if (motion is Motion.ROTATION) != (types[joint] is JointType.REVOLUTE):
+                raise InputError(f"{where}: motion {motion.value} does not match joint type {types[joint].value}")
+        out.append(Element(str(e["name"]), motion, tuple(axis), _num(e.get("value", 0.0), f"{where}.value"), joint))
+    out += frame_elements("tool")
+    robot = Robot(name=name, convention=Convention.CHAIN, elements=tuple(out), joint_names=tuple(jnames),
+                  joint_types=tuple(types), limits=np.array(limits), meta=meta)
+    return robot.with_frame("base", base).with_frame("tool", tool)
+
+
+def _frame_dict(robot, prefix):
+    v = {n: robot.param(f"{prefix}.{n}") for n in FRAME_PARAMS}
+    return {"xyz": [v["x"], v["y"], v["z"]], "rpy": [v["roll"], v["pitch"], v["yaw"]]}
+
+
+def dict_from_robot(robot: Robot, calibration=None) -> dict:
+    """The YAML mapping of a robot (inverse of :func:`robot_from_dict`)."""
+    out = {"name": robot.name, "convention": robot.convention.value}
+    joints = []
+    if robot.convention is Convention.CHAIN:
+        for i, jn in enumerate(robot.joint_names):
+            j = {"name": jn, "type": robot.joint_types[i].value}
+            if np.all(np.isfinite(robot.limits[i])):
+                j["limits"] = [float(v) for v in robot.limits[i]]
+            joints.append(j)
+        out["joints"] = joints
+        out["elements"] = [
+            {"name": e.name, "motion": e.motion.value, "axis": [float(a) for a in e.axis],
+             "value": float(e.value), **({"joint": robot.joint_names[e.joint]} if e.joint >= 0 else {})}
+            for e in robot.elements if not e.name.startswith(("base.", "tool."))]
+    else:
+        for i, row in enumerate(dh_rows(robot)):
+            if abs(row["d"]) >= 1.0:
+                raise InputError(f"robot {robot.name!r}: d{i + 1} = {row['d']:.6g} m; standard DH on "
+                                 "nearly parallel axes is written with beta instead (see import-ur)")
+            j = {k: float(v) for k, v in row.items()}
+            if robot.joint_types[i] is not JointType.REVOLUTE:
+                j["type"] = robot.joint_types[i].value
+            if np.all(np.isfinite(robot.limits[i])):
+                j["limits"] = [float(v) for v in robot.limits[i]]
+            if robot.joint_names[i] != f"q{i + 1}":
+                j["name"] = robot.joint_names[i]
+            joints.append(j)
+        out["joints"] = joints
+    out["base"] = _frame_dict(robot, "base")
+    out["tool"] = _frame_dict(robot, "tool")
+    if calibration is not None:
+        out["calibration"] = calibration
+    return out
+
+
+class _Dumper(yaml.SafeDumper):
+    pass
+
+
+def _repr_float(dumper, value):
+    if math.isinf(value):
+        return dumper.represent_scalar("tag:yaml.org,2002:float", ".inf" if value > 0 else "-.inf")
+    return dumper.represent_scalar("tag:yaml.org,2002:float", repr(float(value)))
+
+
+_Dumper.add_representer(float, _repr_float)
+
+
+def _flow_lists(dumper, value):
+    flow = all(not isinstance(v, (list, dict)) for v in value)
+    return dumper.represent_sequence("tag:yaml.org,2002:seq", value, flow_style=flow)
+
+
+_Dumper.add_representer(list, _flow_lists)
+
+
+def dumps_robot(robot: Robot, calibration=None) -> str:
+    return yaml.dump(dict_from_robot(robot, calibration), Dumper=_Dumper, sort_keys=False,
+                     default_flow_style=False, width=100)
+
+
+def save_robot(robot: Robot, path, calibration=None) -> None:
+    """Write a robot file atomically (a temporary file renamed over ``path``)."""
+    from ._io import write_atomic
+    write_atomic(path, dumps_robot(robot, calibration))
+
+
+def load_robot_file(path) -> Robot:
+    from ._io import read_text
+    text = read_text(path)
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" line {mark.line + 1}" if mark is not None else ""
+        raise InputError(f"{path}:{where} not valid YAML ({getattr(exc, 'problem', exc)})") from None
+    if not isinstance(data, dict):
+        raise InputError(f"{path}: not a robot file (expected a YAML mapping with 'joints')")
+    return robot_from_dict(data, source=str(path))
+
+
+def load_robot(path_or_name, *, tip=None, root=None) -> Robot:
+    """A robot from a built-in name, a robot YAML file or a URDF file.
+
+    Parameters
+    ----------
+    path_or_name : str or path-like
+    tip, root : str, optional; for a URDF, the measured link and the chain's root link
+    """
+    from ._robots import BUILTIN, builtin_robot
+    s = os.fspath(path_or_name)
+    if s in BUILTIN:
+        return builtin_robot(s)
+    p = Path(s)
+    if not p.exists():
+        hint = _suggest(s, list(BUILTIN))
+        raise InputError(f"{s}: no such file and not a built-in robot{hint} (see `kinecal robots`)")
+    if p.suffix.lower() == ".urdf":
+        from ._urdf import load_urdf
+        return load_urdf(p, tip=tip, root=root)
+    return load_robot_file(p)

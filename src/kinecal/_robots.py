@@ -1,0 +1,118 @@
+"""Built-in robots, each with its source.
+
+Universal Robots: the vendor's published DH parameters ("DH parameters for calculations of
+kinematics and dynamics", universal-robots.com), which `ur_description`'s
+`config/<type>/default_kinematics.yaml` encodes in another layout (checked in the tests
+against `shared/data/real/ur-description-kinematics/`). Joint limits +-2 pi (UR software
+limits; the elbow is mechanically +-pi on most arms, taken as such here).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ._model import dh_robot
+
+PI = math.pi
+H = PI / 2
+UR_ALPHA = [H, 0.0, 0.0, H, -H, 0.0]
+
+# (d1, a2, a3, d4, d5, d6) of the vendor's table
+_UR = {
+    "ur3": (0.1519, -0.24365, -0.21325, 0.11235, 0.08535, 0.0819),
+    "ur5": (0.089159, -0.425, -0.39225, 0.10915, 0.09465, 0.0823),
+    "ur10": (0.1273, -0.612, -0.5723, 0.163941, 0.1157, 0.0922),
+    "ur3e": (0.15185, -0.24355, -0.2132, 0.13105, 0.08535, 0.0921),
+    "ur5e": (0.1625, -0.425, -0.3922, 0.1333, 0.0997, 0.0996),
+    "ur10e": (0.1807, -0.6127, -0.57155, 0.17415, 0.11985, 0.11655),
+    "ur16e": (0.1807, -0.4784, -0.36, 0.17415, 0.11985, 0.11655),
+    "ur20": (0.2363, -0.862, -0.7287, 0.201, 0.1593, 0.1543),
+    "ur30": (0.2363, -0.637, -0.5037, 0.201, 0.1593, 0.1543),
+}
+_UR_SOURCE = "Universal Robots, published DH parameters (ur_description default_kinematics)"
+
+
+def _ur(name):
+    d1, a2, a3, d4, d5, d6 = _UR[name]
+    d = [d1, 0, 0, d4, d5, d6]
+    a = [0, a2, a3, 0, 0, 0]
+    rows = [dict(theta=0.0, d=d[i], a=a[i], alpha=UR_ALPHA[i]) for i in range(6)]
+    lim = [[-2 * PI, 2 * PI]] * 2 + [[-PI, PI]] + [[-2 * PI, 2 * PI]] * 3
+    return dh_robot(rows, name=name, limits=lim, meta={"source": _UR_SOURCE})
+
+
+# The seed's simulation (shared/seed): reference and "actual" DH (d, a, alpha; theta = 0)
+SEED_REF = [(0.08946, 0.0, H), (0.0, -0.425, 0.0), (0.0, -0.3922, 0.0),
+            (0.1091, 0.0, H), (0.09465, 0.0, -H), (0.0823, 0.0, 0.0)]
+SEED_ACT = [(0.09, 0.0, 1.727876), (0.0, -0.43, 0.0), (0.0, -0.40, 0.0),
+            (0.10, 0.0, 1.413717), (0.10, 0.0, -1.413717), (0.10, 0.0, 0.0)]
+_SEED_SOURCE = "kinecal seed specification, 'Simulation' (UR5-like reference and actual DH)"
+
+
+def _seed(table, name):
+    rows = [dict(theta=0.0, d=d, a=a, alpha=al) for d, a, al in table]
+    return dh_robot(rows, name=name, limits=[[-PI, PI]] * 6, meta={"source": _SEED_SOURCE})
+
+
+def _puma560():
+    # Corke, Robotics Toolbox `Puma560` (standard DH), limits from the same model
+    a = [0, 0.4318, 0.0203, 0, 0, 0]
+    d = [0, 0, 0.15005, 0.4318, 0, 0]
+    al = [H, 0, -H, H, -H, 0]
+    lim = np.radians([[-160, 160], [-110, 110], [-135, 135], [-266, 266], [-100, 100], [-266, 266]])
+    rows = [dict(theta=0.0, d=d[i], a=a[i], alpha=al[i]) for i in range(6)]
+    return dh_robot(rows, name="puma560", limits=lim,
+                    meta={"source": "Corke, Robotics Toolbox Puma560 (standard DH); Armstrong et al. 1986"})
+
+
+def _kuka_kr6():
+    # KUKA KR 6 R900 sixx (KR AGILUS): standard DH from the vendor's dimensions
+    # (d1 0.400, a1 0.025, a2 0.455, a3 0.035, d4 0.420, d6 0.080)
+    a = [0.025, 0.455, 0.035, 0, 0, 0]
+    d = [0.400, 0, 0, 0.420, 0, 0.080]
+    al = [-H, 0, -H, H, -H, 0]
+    th = [0, -H, 0, 0, 0, 0]
+    lim = np.radians([[-170, 170], [-190, 45], [-120, 156], [-185, 185], [-120, 120], [-350, 350]])
+    rows = [dict(theta=th[i], d=d[i], a=a[i], alpha=al[i]) for i in range(6)]
+    return dh_robot(rows, name="kuka-kr6-r900", limits=lim,
+                    meta={"source": "KUKA KR 6 R900 sixx data sheet dimensions, standard DH"})
+
+
+def _kuka_iiwa14():
+    # KUKA LBR iiwa 14 R820: d1 0.36, d3 0.42, d5 0.40, d7 0.126 (flange), alternating +-pi/2
+    d = [0.36, 0, 0.42, 0, 0.40, 0, 0.126]
+    al = [-H, H, H, -H, -H, H, 0]
+    lim = np.radians([[-170, 170], [-120, 120], [-170, 170], [-120, 120], [-170, 170], [-120, 120], [-175, 175]])
+    rows = [dict(theta=0.0, d=d[i], a=0.0, alpha=al[i]) for i in range(7)]
+    return dh_robot(rows, name="kuka-iiwa14", limits=lim,
+                    meta={"source": "KUKA LBR iiwa 14 R820 specification, standard DH"})
+
+
+def _abb_irb140():
+    # Corke, Robotics Toolbox `IRB140` (standard DH)
+    a = [0.070, 0.360, 0, 0, 0, 0]
+    d = [0.352, 0, 0, 0.380, 0, 0.065]
+    al = [-H, 0, -H, H, -H, 0]
+    th = [0, -H, 0, 0, 0, PI]
+    lim = np.radians([[-180, 180], [-90, 110], [-230, 50], [-200, 200], [-115, 115], [-400, 400]])
+    rows = [dict(theta=th[i], d=d[i], a=a[i], alpha=al[i]) for i in range(6)]
+    return dh_robot(rows, name="abb-irb140", limits=lim,
+                    meta={"source": "ABB IRB 140 product specification; Corke, Robotics Toolbox IRB140"})
+
+
+BUILTIN = {
+    "ur5-seed": lambda: _seed(SEED_REF, "ur5-seed"),
+    "ur5-seed-actual": lambda: _seed(SEED_ACT, "ur5-seed-actual"),
+    **{k: (lambda k=k: _ur(k)) for k in _UR},
+    "puma560": _puma560,
+    "kuka-kr6-r900": _kuka_kr6,
+    "kuka-iiwa14": _kuka_iiwa14,
+    "abb-irb140": _abb_irb140,
+}
+
+
+def builtin_robot(name):
+    """A built-in robot by name (``kinecal robots`` lists them)."""
+    return BUILTIN[name]()

@@ -1,0 +1,92 @@
+"""Simulated calibrations: configurations, perturbed robots, noisy measurements."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ._data import Measurements
+from ._kinematics import forward_kinematics
+from ._transforms import matrix_from_rotvec
+
+
+def random_configurations(robot, n, rng=None, *, limits=None):
+    """Uniform joint values within the joint limits (infinite limits read as +-pi or +-1 m).
+
+    Parameters
+    ----------
+    robot : Robot
+    n : int, how many
+    rng : numpy Generator, int seed or None
+    limits : array-like, shape (n_joints, 2), optional, overrides the robot's
+
+    Returns
+    -------
+    q : array, shape (n, n_joints)
+    """
+    rng = np.random.default_rng(rng)
+    lim = np.array(robot.limits if limits is None else limits, dtype=float)
+    lo = np.where(np.isfinite(lim[:, 0]), lim[:, 0], -np.pi)
+    hi = np.where(np.isfinite(lim[:, 1]), lim[:, 1], np.pi)
+    return lo + (hi - lo) * rng.random((n, robot.n_joints))
+
+
+def random_robot(robot, rng=None, *, length_sigma=1e-3, angle_sigma=np.radians(0.1), names=None,
+                 base_length_sigma=None, base_angle_sigma=None):
+    """A perturbed copy of ``robot``: Gaussian errors on its parameters.
+
+    Parameters
+    ----------
+    length_sigma, angle_sigma : float, joint parameters' error sigma (m, rad)
+    names : sequence of str, optional, the parameters to perturb (default: joint parameters)
+    base_length_sigma, base_angle_sigma : float, optional, also perturb base and tool
+    """
+    rng = np.random.default_rng(rng)
+    x = robot.params.copy()
+    ang = robot.is_angle
+    pnames = robot.param_names
+    chosen = set(names) if names is not None else {n for n in pnames if not n.startswith(("base.", "tool."))}
+    for i, n in enumerate(pnames):
+        frame = n.startswith(("base.", "tool."))
+        if n in chosen:
+            x[i] += rng.normal(0.0, angle_sigma if ang[i] else length_sigma)
+        elif frame and base_length_sigma is not None:
+            x[i] += rng.normal(0.0, (base_angle_sigma or 0.0) if ang[i] else base_length_sigma)
+    return robot.with_params(x)
+
+
+def simulate_measurements(robot, q, rng=None, *, noise=0.0, angle_noise=0.0, orientation=False,
+                          outliers=0, outlier_size=5e-3, source="simulation"):
+    """Measurements of ``robot`` at ``q`` with Gaussian noise.
+
+    Parameters
+    ----------
+    q : array-like, shape (M, n)
+    noise : float, position noise sigma per axis (m)
+    angle_noise : float, orientation noise sigma per axis (rad)
+    orientation : bool, full-pose measurements
+    outliers : int, how many rows get an extra error of ``outlier_size`` (m) in a random
+        direction; their indices are in ``meta["outliers"]``
+
+    Returns
+    -------
+    Measurements, with ``meta["true_position"]`` the noise-free points
+    """
+    rng = np.random.default_rng(rng)
+    q = np.asarray(q, dtype=float)
+    T = forward_kinematics(robot, q)
+    M = len(q)
+    p = T[:, :3, 3] + rng.normal(0.0, noise, (M, 3)) if noise > 0 else T[:, :3, 3].copy()
+    true_p = T[:, :3, 3].copy()
+    bad = np.array([], dtype=int)
+    if outliers:
+        bad = np.sort(rng.choice(M, outliers, replace=False))
+        d = rng.normal(size=(outliers, 3))
+        p[bad] += outlier_size * d / np.linalg.norm(d, axis=1, keepdims=True)
+    R = None
+    if orientation:
+        R = T[:, :3, :3]
+        if angle_noise > 0:
+            R = matrix_from_rotvec(rng.normal(0.0, angle_noise, (M, 3))) @ R
+    meta = {"true_position": true_p, "outliers": bad, "noise": noise, "angle_noise": angle_noise}
+    return Measurements(q, p, R, None, max(noise, 1e-6), max(angle_noise, 1e-6), None, source,
+                        tuple(robot.joint_names), meta)
