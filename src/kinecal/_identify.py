@@ -456,8 +456,11 @@ def _solve(nominal, start, data, candidates, held_given, method, loss, s_len, s_
            outlier_quantile):
     from scipy.optimize import least_squares
     names = list(nominal.param_names)
-    r0, J0 = residuals(start, data)
-    ident = identifiability(start, data, candidates, J=J0)
+    # the structure (which parameters the pose set can tell apart) is a property of the
+    # nominal model, not of the values a registration or a fit moves it to: a measured point
+    # registered a few mm off the last axis must not make joint 5's a and theta separable
+    r0, J0 = residuals(nominal, data)
+    ident = identifiability(nominal, data, candidates, J=J0)
     if not ident.identified:
         raise InputError(f"{data.source}: the data identify no parameter "
                          f"({len(data)} rows; {len(candidates)} candidates)")
@@ -466,9 +469,10 @@ def _solve(nominal, start, data, candidates, held_given, method, loss, s_len, s_
     prior_center = nominal.params[idx]
     pw = _prior_rows(nominal, idx, x_start, s_len, s_ang)
     n_rows = len(r0)
-    if n_rows < len(idx):
+    if n_rows <= len(idx):
         raise InputError(f"{data.source}: {len(data)} rows give {n_rows} equations for "
-                         f"{len(idx)} parameters")
+                         f"{len(idx)} identifiable parameters; a fit needs more equations than "
+                         "parameters (measure more poses or --fix more)")
 
     def model(xs):
         x = x_start.copy()
