@@ -49,7 +49,9 @@ def main(argv=None) -> int:
     """Run the command line; returns the exit status (0 done, 1 failed, 2 bad input)."""
     try:
         parser = build_parser()
+        argv = list(sys.argv[1:] if argv is None else argv)
         args = parser.parse_args(argv)
+        args.argv = argv  # recorded in the provenance of what a command writes
         if not getattr(args, "func", None):
             parser.print_help()
             return 2

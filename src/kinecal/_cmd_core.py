@@ -1,25 +1,41 @@
-"""Commands: calibrate, evaluate, robots, show (the first cut; see docs/cli.md)."""
+"""Commands: demo, calibrate, evaluate, simulate, robots, show (docs/cli.md).
+
+A thin layer: arguments in, library calls, tables and files out. Imports of the library
+stay inside the command functions so that ``kinecal --help`` starts quickly. Every output
+file is checked before the work starts and written atomically after it succeeded, so a
+failed run writes nothing.
+"""
 
 from __future__ import annotations
 
 import json
+import math
 import sys
+import threading
+import time
+from pathlib import Path
 
-import numpy as np
+
+# -- arguments shared by commands ---------------------------------------------------------------
+ROBOT_HELP = "built-in name (`kinecal robots`), robot YAML file or URDF file"
 
 
-def add_robot_args(p, flag="--robot", required=True):
-    p.add_argument(flag, required=required, metavar="ROBOT",
-                   help="built-in name (`kinecal robots`), robot YAML file or URDF file")
+def add_urdf_args(p):
     p.add_argument("--tip", metavar="LINK", help="URDF: the measured link")
     p.add_argument("--root", metavar="LINK", help="URDF: the chain's root link")
 
 
+def add_robot_args(p, flag="--robot", required=True):
+    p.add_argument(flag, required=required, metavar="ROBOT", help=ROBOT_HELP)
+    add_urdf_args(p)
+
+
 def add_data_args(p):
     p.add_argument("--length-unit", choices=("m", "mm", "cm"), default="m",
-                   help="unit of lengths in the CSV (default m)")
+                   help="unit of lengths in the CSV where a header names none (default m)")
     p.add_argument("--joint-unit", choices=("rad", "deg"), default="rad",
-                   help="unit of revolute joint values in the CSV (default rad)")
+                   help="unit of revolute joint values in the CSV where a header names none "
+                        "(default rad)")
 
 
 def load_robot_arg(args, value=None):
@@ -32,87 +48,581 @@ def load_data_arg(args, robot, path):
     return read_measurements(path, robot, length_unit=args.length_unit, joint_unit=args.joint_unit)
 
 
+def _jsonable(obj):
+    """Plain JSON values: arrays to lists, non-finite floats to null."""
+    import numpy as np
+    if isinstance(obj, dict):
+        return {str(k): _jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_jsonable(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return _jsonable(obj.tolist())
+    if isinstance(obj, (np.integer,)):
+        return int(obj)
+    if isinstance(obj, (float, np.floating)):
+        return float(obj) if math.isfinite(obj) else None
+    if obj is None or isinstance(obj, (bool, int, str)):
+        return obj
+    return str(obj)
+
+
+def dumps_json(obj) -> str:
+    return json.dumps(_jsonable(obj), indent=2, allow_nan=False) + "\n"
+
+
 def print_json(obj):
-    json.dump(obj, sys.stdout, indent=2, default=lambda o: o.tolist() if isinstance(o, np.ndarray) else str(o))
-    sys.stdout.write("\n")
+    sys.stdout.write(dumps_json(obj))
+
+
+def warn(message):
+    print(f"warning: {message}", file=sys.stderr)
+
+
+# -- output files -------------------------------------------------------------------------------
+def check_output(path, inputs=(), *, folder_ok=False):
+    """Check before any work that ``path`` can be written and is none of the input files."""
+    from ._errors import InputError
+    p = Path(path)
+    parent = p.parent if str(p.parent) else Path(".")
+    if p.is_dir() and not folder_ok:
+        raise InputError(f"{path}: is a folder, not a file name")
+    if not folder_ok and not parent.is_dir():
+        raise InputError(f"{path}: folder {parent} does not exist")
+    for src in inputs:
+        if src is not None and Path(src).exists() and p.exists() and p.resolve() == Path(src).resolve():
+            raise InputError(f"{path}: is an input file of this run; input files are never overwritten")
+
+
+def provenance(args, files=(), seed=None, **extra) -> dict:
+    """Where a result came from: input files with hashes, seed, version, command line.
+
+    ``files`` are ``(role, value)`` pairs: a path that exists is hashed, anything else (a
+    built-in robot's name) is recorded as a built-in.
+    """
+    import platform
+    import shlex
+    from datetime import datetime, timezone
+
+    import numpy as np
+    import scipy
+
+    from . import __version__
+    from ._report import sha256_file
+    out = []
+    for role, value in files:
+        if value is None:
+            continue
+        p = Path(str(value))
+        if p.is_file():
+            out.append({"role": role, "path": str(value), "sha256": sha256_file(p)})
+        else:
+            out.append({"role": role, "builtin": str(value)})
+    argv = getattr(args, "argv", None)
+    return {
+        "kinecal_version": __version__,
+        "command": "kinecal " + " ".join(shlex.quote(a) for a in argv) if argv is not None else "",
+        "seed": seed,
+        "files": out,
+        "created_utc": datetime.now(timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ"),
+        "python": platform.python_version(),
+        "numpy": np.__version__,
+        "scipy": scipy.__version__,
+        **extra,
+    }
+
+
+def resolve_seed(seed):
+    """The seed given, or a fresh one (to be printed and recorded)."""
+    if seed is not None:
+        return int(seed)
+    import numpy as np
+    return int(np.random.SeedSequence().entropy % (2 ** 32))
+
+
+# -- progress -----------------------------------------------------------------------------------
+class progress:
+    """A ticking ``message ... 3 s`` line on stderr for work that takes more than ``delay``.
+
+    Shown only where stderr is a terminal (logs and pipes stay clean); the line is erased
+    when the work ends.
+    """
+
+    def __init__(self, message, stream=None, delay=1.0, interval=0.5):
+        self.message = message
+        self.stream = stream if stream is not None else sys.stderr
+        self.delay, self.interval = delay, interval
+        self.shown = False
+        self._stop = threading.Event()
+        self._thread = None
+
+    def _tty(self):
+        try:
+            return bool(self.stream.isatty())
+        except (AttributeError, ValueError):
+            return False
+
+    def _run(self):
+        t0 = time.perf_counter()
+        if self._stop.wait(self.delay):
+            return
+        while True:
+            self.stream.write(f"\r{self.message} ... {time.perf_counter() - t0:.0f} s ")
+            self.stream.flush()
+            self.shown = True
+            if self._stop.wait(self.interval):
+                return
+
+    def __enter__(self):
+        if self._tty():
+            self._thread = threading.Thread(target=self._run, daemon=True)
+            self._thread.start()
+        return self
+
+    def __exit__(self, *exc):
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join()
+            if self.shown:
+                self.stream.write("\r" + " " * (len(self.message) + 16) + "\r")
+                self.stream.flush()
+        return False
+
+
+# -- tables -------------------------------------------------------------------------------------
+def format_table(header, rows, left=1) -> str:
+    """A plain text table: the first ``left`` columns left-aligned, the others right-aligned."""
+    cols = [list(map(str, header))] + [[str(c) for c in r] for r in rows]
+    widths = [max(len(r[i]) for r in cols) for i in range(len(header))]
+
+    def line(r):
+        return "  ".join(c.ljust(w) if i < left else c.rjust(w)
+                         for i, (c, w) in enumerate(zip(r, widths))).rstrip()
+    return "\n".join([line(cols[0]), "  ".join("-" * w for w in widths)] + [line(r) for r in cols[1:]])
+
+
+def unit_of(robot, name):
+    """Display unit and factor from SI of one parameter: ``("deg", 57.3)`` or ``("mm", 1000)``."""
+    return ("deg", 180.0 / math.pi) if robot.is_angle[robot.index(name)] else ("mm", 1e3)
+
+
+def _num(v, digits=4):
+    return "" if v is None else f"{v:.{digits}f}"
+
+
+def parameter_table(result) -> str:
+    """Identified parameters: nominal, identified, correction, standard error (mm or deg)."""
+    rows = []
+    for n in result.identified:
+        unit, f = unit_of(result.nominal, n)
+        se = result.std_errors.get(n)
+        rows.append([n, _num(result.nominal.param(n) * f), _num(result.robot.param(n) * f),
+                     _num(result.corrections[n] * f, 4), _num(None if se is None else se * f, 4), unit])
+    return format_table(["parameter", "nominal", "identified", "correction", "std error", "unit"], rows)
+
+
+def held_table(result, skip_user=False) -> str:
+    """Parameters held at their given values, with the reason."""
+    rows = [[n, why] for n, why in result.unidentifiable.items()
+            if not (skip_user and why == "held by the user")]
+    return format_table(["held parameter", "why"], rows) if rows else "(none)"
+
+
+def _error_line(label, e):
+    import numpy as np
+    e = np.asarray(e) * 1e3
+    return (f"{label}: mean {e.mean():.4f} mm, rms {np.sqrt(np.mean(e ** 2)):.4f} mm, "
+            f"max {e.max():.4f} mm")
+
+
+# -- calibrate ----------------------------------------------------------------------------------
+def _check_fraction(value, flag):
+    from ._errors import InputError
+    if not 0.0 < value < 1.0:
+        raise InputError(f"{flag} {value}: must be a fraction between 0 and 1 (0.3 holds out 30%)")
+
+
+def _check_positive(value, flag):
+    from ._errors import InputError
+    if value is not None and not (math.isfinite(value) and value > 0):
+        raise InputError(f"{flag} {value}: must be a positive number")
+
+
+def equations(data) -> int:
+    """Scalar equations of a measurement set: 3 per point, 3 more per measured orientation."""
+    return 3 * len(data) + 3 * data.n_rotation
+
+
+def check_redundancy(result, data):
+    """InputError when the data leave no residual to judge the fit by (too few rows)."""
+    from ._errors import InputError
+    n_eq = equations(data)
+    if n_eq <= result.rank:
+        need = result.rank // (6 if data.n_rotation == len(data) else 3) + 1
+        raise InputError(f"{data.source}: too few rows to identify anything: {len(data)} rows give "
+                         f"{n_eq} equations for {result.rank} identifiable parameters, which they fit "
+                         f"exactly with nothing left to check the fit; give at least {need} rows")
+
+
+def holdout_errors(before_robot, after_robot, data, prefix="holdout_") -> dict:
+    """Position (and orientation) errors on rows not used for fitting, before and after."""
+    from ._evaluate import evaluate
+    b = evaluate(before_robot, data)
+    a = evaluate(after_robot, data)
+    out = {f"{prefix}n": a["n"]}
+    for k in ("mean_mm", "rms_mm", "max_mm", "mean_deg", "max_deg"):
+        if k in a:
+            out[f"{prefix}{k}"] = a[k]
+            out[f"{prefix}before_{k}"] = b[k]
+    return out
 
 
 def cmd_calibrate(args):
+    import numpy as np
+
+    from . import __version__
     from ._errormodels import candidate_parameters
+    from ._evaluate import cross_validate, split_holdout
     from ._identify import calibrate
     from ._robotfile import save_robot
+
+    if args.holdout is not None:
+        _check_fraction(args.holdout, "--holdout")
+    _check_positive(args.prior_sigma_mm, "--prior-sigma-mm")
+    _check_positive(args.prior_sigma_deg, "--prior-sigma-deg")
+    inputs = (args.data, args.robot)
+    check_output(args.out, inputs)
+    if args.report:
+        check_output(args.report, inputs)
     robot = load_robot_arg(args)
     data = load_data_arg(args, robot, args.data)
-    fix = [s for s in (args.fix or "").split(",") if s.strip()]
-    res = calibrate(robot, data, fix=fix, free=candidate_parameters(robot, args.model),
-                    method=args.method, loss=args.loss)
+    seed = resolve_seed(args.seed) if (args.holdout or args.cv) else args.seed
+    fit_idx, ho_idx = np.arange(len(data)), np.array([], dtype=int)
+    if args.holdout:
+        fit_idx, ho_idx = split_holdout(len(data), args.holdout, rng=seed)
+        if len(ho_idx) == 0 or len(fit_idx) == 0:
+            from ._errors import InputError
+            raise InputError(f"{args.data}: --holdout {args.holdout} of {len(data)} rows leaves "
+                             f"{len(fit_idx)} to fit and {len(ho_idx)} to check")
+    fit = data.subset(fit_idx) if len(ho_idx) else data
+    held = data.subset(ho_idx) if len(ho_idx) else None
+    kwargs = dict(fix=[s for s in (args.fix or "").split(",") if s.strip()],
+                  free=candidate_parameters(robot, args.model), method=args.method, loss=args.loss,
+                  prior_sigma_length=None if args.prior_sigma_mm is None else args.prior_sigma_mm * 1e-3,
+                  prior_sigma_angle=None if args.prior_sigma_deg is None else math.radians(args.prior_sigma_deg),
+                  drop_outliers=args.drop_outliers)
+    with progress(f"calibrating: {len(fit)} rows, {len(kwargs['free'])} candidate parameters"):
+        res = calibrate(robot, fit, **kwargs)
+    check_redundancy(res, fit)
     summary = res.summary()
-    save_robot(res.robot, args.out, calibration={k: summary[k] for k in
-                                                  ("rank", "rms_mm", "mean_mm", "max_mm", "method", "loss")})
+    summary["outliers"] = [int(fit_idx[i]) for i in res.outliers]  # rows of the whole file
+    summary["data"] = str(args.data)
+    summary["robot"] = str(args.robot)
+    summary["model"] = args.model
+    summary["out"] = str(args.out)
+    if seed is not None:
+        summary["seed"] = seed
+    if held is not None:
+        summary.update(holdout_errors(robot, res.robot, held))
+        summary["holdout_fraction"] = args.holdout
+        summary["holdout_rows"] = [int(i) for i in ho_idx]
+    if args.cv:
+        with progress(f"cross-validating: {args.cv} folds of {len(fit)} rows"):
+            cv = cross_validate(robot, fit, k=args.cv, rng=seed, **kwargs)
+        summary.update({"cv_k": cv["k"], "cv_mean_mm": cv["mean_mm"], "cv_rms_mm": cv["rms_mm"],
+                        "cv_max_mm": cv["max_mm"], "cv_folds": cv["folds"]})
+    prov = provenance(args, [("data", args.data), ("robot", args.robot)], seed=seed)
+    if args.report:
+        from ._report import write_report
+        with progress("writing the report"):
+            write_report(args.report, res, holdout=held, data=fit, provenance=prov)
+    calib = {k: summary[k] for k in ("rank", "rms_mm", "mean_mm", "max_mm", "method", "loss", "model")}
+    calib.update({"n": len(fit), "identified": list(res.identified),
+                  "data": prov["files"], "kinecal_version": __version__, "created_utc": prov["created_utc"]})
+    for k in ("holdout_n", "holdout_mean_mm", "holdout_max_mm", "seed"):
+        if k in summary:
+            calib[k] = summary[k]
+    save_robot(res.robot, args.out, calibration=_jsonable(calib))
+    for w in res.warnings:
+        warn(w)
     if args.json:
         print_json(summary)
-    else:
-        print(f"identified {res.rank} parameters; rms {summary['rms_mm']:.4f} mm, "
-              f"mean {summary['mean_mm']:.4f} mm, max {summary['max_mm']:.4f} mm; wrote {args.out}")
+        return 0
+    print(f"kinecal calibrate: {len(fit)} rows of {args.data}"
+          f"{f' ({fit.n_rotation} with orientation)' if fit.n_rotation else ''}, robot {robot.name}, "
+          f"model {args.model}, method {args.method}, loss {args.loss}")
+    if res.registration:
+        print(f"start: {res.registration}")
+    print(f"identified {len(res.identified)} of {len(robot.param_names)} parameters "
+          f"(rank {res.rank}, condition number {res.condition_number:.3g} of the scaled Jacobian)\n")
+    print(parameter_table(res))
+    print("\nheld at their given values (not estimated):")
+    print(held_table(res))
+    print()
+    used = res.used_rows if res.used_rows is not None else slice(None)
+    print(_error_line(f"fit rows ({len(res.errors_after[used])}), before", res.errors_before[used]))
+    print(_error_line(f"fit rows ({len(res.errors_after[used])}), after ", res.errors_after[used]))
+    if "mean_deg" in summary:
+        print(f"orientation after: mean {summary['mean_deg']:.4f} deg, max {summary['max_deg']:.4f} deg")
+    if summary["outliers"]:
+        print(f"outliers (0-based rows): {', '.join(map(str, summary['outliers']))}")
+    if held is not None:
+        print(f"held-out rows ({summary['holdout_n']}, seed {seed}): mean {summary['holdout_before_mean_mm']:.4f}"
+              f" -> {summary['holdout_mean_mm']:.4f} mm, max {summary['holdout_before_max_mm']:.4f} -> "
+              f"{summary['holdout_max_mm']:.4f} mm")
+    if args.cv:
+        print(f"{args.cv}-fold cross-validation (seed {seed}): mean {summary['cv_mean_mm']:.4f} mm, "
+              f"rms {summary['cv_rms_mm']:.4f} mm, max {summary['cv_max_mm']:.4f} mm")
+    print(f"wrote {args.out}" + (f" and {args.report}" if args.report else ""))
     return 0
 
 
+# -- evaluate -----------------------------------------------------------------------------------
 def cmd_evaluate(args):
     from ._evaluate import evaluate
     robot = load_robot_arg(args, args.robot_file)
     data = load_data_arg(args, robot, args.data)
     out = evaluate(robot, data)
-    out.pop("errors_m")
+    errors = out.pop("errors_m")
     out.pop("errors_rad")
     if args.json:
         print_json(out)
-    else:
-        print(" ".join(f"{k} {v:.4f}" if isinstance(v, float) else f"{k} {v}" for k, v in out.items()))
+        return 0
+    print(f"{robot.name} against {out['n']} rows of {args.data}")
+    rows = [["position", "mm", f"{out['mean_mm']:.4f}", f"{out['rms_mm']:.4f}", f"{out['max_mm']:.4f}"]]
+    if "mean_deg" in out:
+        rows.append(["orientation", "deg", f"{out['mean_deg']:.4f}", "", f"{out['max_deg']:.4f}"])
+    print(format_table(["error", "unit", "mean", "rms", "max"], rows, left=2))
+    worst = int(errors.argmax())
+    print(f"largest position error at row {worst} (0-based, file line {int(data.rows[worst]) + 1})")
     return 0
 
 
+# -- simulate -----------------------------------------------------------------------------------
+def cmd_simulate(args):
+    from ._data import write_measurements
+    from ._errors import InputError
+    from ._robotfile import dict_from_robot, save_robot
+    from ._simulate import random_configurations, random_robot, simulate_measurements
+
+    if args.poses < 1:
+        raise InputError(f"--poses {args.poses}: must be at least 1")
+    for v, flag in ((args.noise_mm, "--noise-mm"), (args.noise_deg, "--noise-deg"),
+                    (args.perturb_mm, "--perturb-mm"), (args.perturb_deg, "--perturb-deg")):
+        if v is not None and not (math.isfinite(v) and v >= 0):
+            raise InputError(f"{flag} {v}: must be zero or positive")
+    meta_path = str(args.out) + ".json"
+    inputs = (args.robot, args.actual)
+    for path in (args.out, meta_path, args.save_actual):
+        if path:
+            check_output(path, inputs)
+    robot = load_robot_arg(args)
+    seed = resolve_seed(args.seed)
+    import numpy as np
+    rng = np.random.default_rng(seed)
+    if args.actual:
+        actual = load_robot_arg(args, args.actual)
+        if actual.n_joints != robot.n_joints:
+            raise InputError(f"{args.actual}: {actual.n_joints} joints, robot {robot.name!r} has "
+                             f"{robot.n_joints}")
+        perturbation = None
+    elif args.perturb_mm is not None:
+        deg = args.perturb_deg if args.perturb_deg is not None else math.degrees(args.perturb_mm * 1e-3)
+        actual = random_robot(robot, rng, length_sigma=args.perturb_mm * 1e-3, angle_sigma=math.radians(deg))
+        perturbation = {"length_sigma_mm": args.perturb_mm, "angle_sigma_deg": deg}
+    else:
+        actual, perturbation = robot, None
+    q = random_configurations(robot, args.poses, rng)
+    data = simulate_measurements(actual, q, rng, noise=args.noise_mm * 1e-3,
+                                 angle_noise=math.radians(args.noise_deg), orientation=args.orientation,
+                                 source=str(args.out))
+    meta = {"seed": seed, "poses": args.poses, "noise_mm": args.noise_mm,
+            "noise_deg": args.noise_deg if args.orientation else None, "orientation": args.orientation,
+            "perturbation": perturbation, "units": "m, rad",
+            "provenance": provenance(args, [("robot", args.robot), ("actual", args.actual)], seed=seed),
+            "actual_robot": dict_from_robot(actual)}
+    write_measurements(args.out, data)
+    from ._io import write_atomic
+    write_atomic(meta_path, dumps_json(meta))
+    if args.save_actual:
+        save_robot(actual, args.save_actual)
+    print(f"wrote {args.poses} simulated measurements of {actual.name if args.actual else robot.name}"
+          f"{' (perturbed)' if perturbation else ''} to {args.out} (seed {seed}, noise {args.noise_mm} mm"
+          f"{f', {args.noise_deg} deg' if args.orientation else ''}); how: {meta_path}"
+          + (f"; actual robot: {args.save_actual}" if args.save_actual else ""))
+    return 0
+
+
+# -- robots, show -------------------------------------------------------------------------------
 def cmd_robots(args):
     from ._robots import BUILTIN
+    rows = []
     for name in sorted(BUILTIN):
         r = BUILTIN[name]()
-        print(f"{name:16s} {r.n_joints} joints  {r.meta.get('source', '')}")
+        rows.append([name, r.n_joints, r.convention.value, r.meta.get("source", "")])
+    print(format_table(["name", "joints", "convention", "source"], rows, left=4))
     return 0
+
+
+def _limits_cell(robot, i):
+    import numpy as np
+    lo, hi = robot.limits[i]
+    if not (np.isfinite(lo) and np.isfinite(hi)):
+        return "none"
+    f = 180.0 / math.pi if robot.joint_types[i].value == "revolute" else 1e3
+    return f"{lo * f:.1f} .. {hi * f:.1f}"
+
+
+def robot_table(robot) -> str:
+    """A robot's joint table with units (mm, deg), then its base and tool frames."""
+    from ._model import Convention, FRAME_PARAMS, dh_rows
+    lines = [f"{robot.name}: {robot.convention.value} {'DH' if robot.convention is not Convention.CHAIN else 'chain'}"
+             f", {robot.n_joints} joints" + (f"  ({robot.meta['source']})" if robot.meta.get("source") else "")]
+    if robot.convention is Convention.CHAIN:
+        rows = []
+        for e in robot.elements:
+            if e.name.startswith(("base.", "tool.")):
+                continue
+            unit, f = unit_of(robot, e.name)
+            rows.append([e.name, e.motion.value, " ".join(f"{a:g}" for a in e.axis), f"{e.value * f:.4f}", unit,
+                         robot.joint_names[e.joint] if e.joint >= 0 else ""])
+        lines.append(format_table(["element", "motion", "axis", "value", "unit", "joint"], rows, left=3))
+    else:
+        keys = ("theta", "d", "a", "alpha", "beta") if robot.convention is Convention.STANDARD else ("alpha", "a", "theta", "d")
+        head = ["joint", "type"] + [f"{k} [{'mm' if k in ('d', 'a') else 'deg'}]" for k in keys] + ["limits [deg|mm]"]
+        rows = []
+        for i, row in enumerate(dh_rows(robot)):
+            cells = [f"{row[k] * (1e3 if k in ('d', 'a') else 180.0 / math.pi):.4f}" for k in keys]
+            rows.append([robot.joint_names[i], robot.joint_types[i].value] + cells + [_limits_cell(robot, i)])
+        lines.append(format_table(head, rows, left=2))
+    for prefix in ("base", "tool"):
+        v = {n: robot.param(f"{prefix}.{n}") for n in FRAME_PARAMS}
+        lines.append(f"{prefix}: xyz [mm] {v['x'] * 1e3:.4f} {v['y'] * 1e3:.4f} {v['z'] * 1e3:.4f}   "
+                     f"rpy [deg] {math.degrees(v['roll']):.4f} {math.degrees(v['pitch']):.4f} "
+                     f"{math.degrees(v['yaw']):.4f}")
+    return "\n".join(lines)
 
 
 def cmd_show(args):
-    from ._robotfile import dumps_robot
-    print(dumps_robot(load_robot_arg(args, args.robot_file)), end="")
+    robot = load_robot_arg(args, args.robot_file)
+    if args.yaml:
+        from ._robotfile import dumps_robot
+        print(dumps_robot(robot), end="")
+    else:
+        print(robot_table(robot))
+    return 0
+
+
+# -- demo ---------------------------------------------------------------------------------------
+def cmd_demo(args):
+    from ._demo import format_demo, run_demo, write_demo
+    from ._errors import InputError
+    if args.poses < 1 or args.holdout < 1:
+        raise InputError("--poses and --holdout must be at least 1")
+    if not (math.isfinite(args.noise_mm) and args.noise_mm >= 0):
+        raise InputError(f"--noise-mm {args.noise_mm}: must be zero or positive")
+    out = Path(args.out)
+    if out.exists() and not out.is_dir():
+        raise InputError(f"{out}: exists and is not a folder")
+    if not out.parent.is_dir():
+        raise InputError(f"{out}: folder {out.parent} does not exist")
+    seed = resolve_seed(args.seed)
+    with progress(f"demo: simulating and calibrating {args.poses} poses"):
+        demo = run_demo(poses=args.poses, holdout=args.holdout, noise_mm=args.noise_mm, seed=seed,
+                        free_frames=args.free_frames)
+    print(format_demo(demo))
+    prov = provenance(args, [("reference", "ur5-seed"), ("actual", "ur5-seed-actual")], seed=seed)
+    with progress("demo: writing the report"):
+        paths = write_demo(demo, out, prov)
+    print(f"\nwrote {', '.join(str(p) for p in paths)}")
     return 0
 
 
 def register(sub):
-    p = sub.add_parser("calibrate", help="identify a robot's parameters from measurements")
-    p.add_argument("data", metavar="DATA", help="measurement CSV")
+    p = sub.add_parser("demo", help="the seed's simulation end to end (reference and actual UR5 DH)",
+                       description="Simulate the seed's experiment: random poses of the 'actual' UR5, "
+                                   "measured flange positions with laser-tracker noise, identification "
+                                   "from the reference DH, errors on held-out poses.")
+    p.add_argument("--out", default="demo-output", metavar="DIR",
+                   help="folder for summary.json, calibrated.yaml and report.html (default demo-output)")
+    p.add_argument("--noise-mm", type=float, default=0.02, metavar="MM",
+                   help="position noise sigma per axis in mm (default 0.02, a laser tracker; "
+                        "0 for the seed's exact case)")
+    p.add_argument("--poses", type=int, default=200, metavar="N", help="poses to fit (default 200)")
+    p.add_argument("--holdout", type=int, default=100, metavar="N",
+                   help="further poses, not fitted, to check on (default 100)")
+    p.add_argument("--seed", type=int, default=1, metavar="S", help="random seed (default 1)")
+    p.add_argument("--free-frames", action="store_true",
+                   help="also estimate base and tool (a tracker set up anywhere); the seed "
+                        "measures the flange in the robot base, so by default they are held")
+    p.set_defaults(func=cmd_demo)
+
+    p = sub.add_parser("calibrate", help="identify a robot's parameters from measurements",
+                       description="Identify the parameters of ROBOT from the measurements in DATA "
+                                   "and write the calibrated robot to OUT.")
+    p.add_argument("data", metavar="DATA", help="measurement CSV (see docs/cli.md)")
     add_robot_args(p)
-    p.add_argument("--out", required=True, metavar="OUT", help="calibrated robot file to write")
-    p.add_argument("--fix", metavar="LIST", help="comma-separated parameters or groups to hold")
+    p.add_argument("--out", required=True, metavar="OUT", help="calibrated robot file (YAML) to write")
+    p.add_argument("--fix", metavar="LIST",
+                   help="comma-separated parameters, groups (base, tool, joints, offsets, jointN) "
+                        "or globs to hold at their given values")
     p.add_argument("--model", default="full", choices=("full", "joint-offsets", "registration"),
-                   help="error model (default full)")
-    p.add_argument("--method", default="lm", choices=("lm", "gauss-newton"))
-    p.add_argument("--loss", default="linear", choices=("linear", "huber", "soft_l1"))
+                   help="error model: which parameters are candidates (default full)")
+    p.add_argument("--method", default="lm", choices=("lm", "gauss-newton"),
+                   help="solver: Levenberg-Marquardt (default) or the seed's Gauss-Newton")
+    p.add_argument("--loss", default="linear", choices=("linear", "huber", "soft_l1"),
+                   help="robust loss (default linear: least squares)")
+    p.add_argument("--holdout", type=float, metavar="FRACTION",
+                   help="hold out this fraction of the rows (at random, --seed) and report errors on them")
+    p.add_argument("--cv", type=int, metavar="K", help="also report K-fold cross-validated errors")
+    p.add_argument("--seed", type=int, metavar="S",
+                   help="seed of the --holdout split and --cv folds (default: a fresh one, printed)")
+    p.add_argument("--drop-outliers", action="store_true", help="refit once without the flagged outliers")
+    p.add_argument("--prior-sigma-mm", type=float, metavar="X",
+                   help="Gaussian prior (mm) on the joint lengths around their given values")
+    p.add_argument("--prior-sigma-deg", type=float, metavar="Y",
+                   help="Gaussian prior (deg) on the joint angles around their given values")
+    p.add_argument("--report", metavar="HTML", help="also write a self-contained HTML report")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     add_data_args(p)
     p.set_defaults(func=cmd_calibrate)
 
     p = sub.add_parser("evaluate", help="errors of a model against measurements")
-    p.add_argument("robot_file", metavar="ROBOT")
-    p.add_argument("data", metavar="DATA")
-    p.add_argument("--tip")
-    p.add_argument("--root")
-    p.add_argument("--json", action="store_true")
+    p.add_argument("robot_file", metavar="ROBOT", help=ROBOT_HELP)
+    p.add_argument("data", metavar="DATA", help="measurement CSV")
+    add_urdf_args(p)
+    p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     add_data_args(p)
     p.set_defaults(func=cmd_evaluate)
+
+    p = sub.add_parser("simulate", help="write simulated measurements of a robot",
+                       description="Random poses within the joint limits of ROBOT, measured on an "
+                                   "actual robot (--actual, or ROBOT perturbed by --perturb-mm, or "
+                                   "ROBOT itself) with Gaussian noise. Writes the CSV (SI units) and "
+                                   "OUT.json with the seed and the actual robot.")
+    add_robot_args(p)
+    group = p.add_mutually_exclusive_group()
+    group.add_argument("--actual", metavar="ROBOT2", help="the robot that is measured")
+    group.add_argument("--perturb-mm", type=float, metavar="X",
+                       help="measure ROBOT with Gaussian errors of sigma X mm on its joint lengths")
+    p.add_argument("--perturb-deg", type=float, metavar="Y",
+                   help="with --perturb-mm: sigma of the joint angle errors in deg "
+                        "(default: X mm at 1 m, i.e. X/1000 rad)")
+    p.add_argument("--poses", type=int, required=True, metavar="N", help="number of measurements")
+    p.add_argument("--out", required=True, metavar="DATA.csv", help="measurement CSV to write")
+    p.add_argument("--noise-mm", type=float, default=0.02, metavar="MM",
+                   help="position noise sigma per axis in mm (default 0.02)")
+    p.add_argument("--orientation", action="store_true", help="full-pose measurements (rx, ry, rz)")
+    p.add_argument("--noise-deg", type=float, default=0.01, metavar="DEG",
+                   help="with --orientation: orientation noise sigma per axis in deg (default 0.01)")
+    p.add_argument("--seed", type=int, metavar="S", help="random seed (default: a fresh one, printed)")
+    p.add_argument("--save-actual", metavar="FILE", help="also write the measured robot as a robot file")
+    p.set_defaults(func=cmd_simulate)
 
     p = sub.add_parser("robots", help="list the built-in robots")
     p.set_defaults(func=cmd_robots)
 
-    p = sub.add_parser("show", help="print a robot's parameters")
-    p.add_argument("robot_file", metavar="ROBOT")
-    p.add_argument("--tip")
-    p.add_argument("--root")
+    p = sub.add_parser("show", help="print a robot's parameters (mm, deg)")
+    p.add_argument("robot_file", metavar="ROBOT", help=ROBOT_HELP)
+    add_urdf_args(p)
+    p.add_argument("--yaml", action="store_true", help="print the robot file (SI units) instead")
     p.set_defaults(func=cmd_show)
