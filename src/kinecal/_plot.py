@@ -1,0 +1,205 @@
+"""Pictures of a calibration: the only module that imports matplotlib, lazily.
+
+Each ``plot_<x>(..., ax=None) -> Axes`` draws into ``ax`` or, without one, into a new figure:
+a pyplot figure where the caller already uses pyplot (so it shows in their backend), else a
+plain ``Figure`` on the Agg canvas, which needs no display and changes no global state.
+The numbers come from :mod:`kinecal._report`; nothing here computes a calibration.
+
+Poses are drawn in one row: the fit poses (1..M), then the held-out poses (M+1..M+H) on a
+shaded band.
+"""
+
+from __future__ import annotations
+
+import sys
+
+import numpy as np
+
+BEFORE = "#d9822b"   # orange: the nominal model
+AFTER = "#1f5fa8"    # blue: the calibrated model
+AXIS_COLORS = ("#c0392b", "#27ae60", "#2e5cb8")  # x, y, z
+OUTLIER = "#b0003a"
+FIGSIZE = (5.6, 3.4)  # inches; 560 x 340 pixels at the report's 100 dpi
+
+
+def new_axes(figsize=FIGSIZE):
+    """Axes on a new figure (pyplot's when pyplot is in use, else an Agg ``Figure``)."""
+    import matplotlib  # noqa: F401  (fails here, and only here, when matplotlib is missing)
+    if "matplotlib.pyplot" in sys.modules:
+        import matplotlib.pyplot as plt
+        _, ax = plt.subplots(figsize=figsize, layout="constrained")
+        return ax
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+    fig = Figure(figsize=figsize, layout="constrained")
+    FigureCanvasAgg(fig)
+    return fig.add_subplot()
+
+
+def _pose_axis(ax, n_fit, n_held):
+    """Shade the held-out band and label the two groups of poses."""
+    ax.set_xlim(0.3, n_fit + n_held + 0.7)
+    if n_held:
+        ax.axvspan(n_fit + 0.5, n_fit + n_held + 0.7, color="0.93", zorder=0)
+        ax.text(n_fit + 0.5 + n_held / 2, 1.0, "held out", transform=ax.get_xaxis_transform(),
+                ha="center", va="bottom", fontsize=8, color="0.35")
+        ax.text((n_fit + 1) / 2, 1.0, "fit", transform=ax.get_xaxis_transform(),
+                ha="center", va="bottom", fontsize=8, color="0.35")
+    ax.set_xlabel("pose (fit, then held out)" if n_held else "pose")
+
+
+def plot_errors(result, holdout=None, ax=None):
+    """Position error per pose before and after calibration, fit and held-out poses (mm, log).
+
+    Parameters
+    ----------
+    result : CalibrationResult
+    holdout : Measurements, optional, poses not used for fitting
+    ax : matplotlib Axes, optional
+
+    Returns
+    -------
+    ax : matplotlib Axes
+    """
+    from ._report import pose_errors
+    ax = new_axes() if ax is None else ax
+    e = pose_errors(result, holdout)
+    n_fit, n_held = len(e["fit_before"]), len(e["held_before"])
+    x_fit = np.arange(1, n_fit + 1)
+    x_held = np.arange(n_fit + 1, n_fit + n_held + 1)
+    for key, color, label in (("before", BEFORE, "before calibration"), ("after", AFTER, "after calibration")):
+        ax.plot(x_fit, _positive(e[f"fit_{key}"] * 1e3), "o-", color=color, ms=3.5, lw=0.8, label=label)
+        if n_held:
+            ax.plot(x_held, _positive(e[f"held_{key}"] * 1e3), "s-", color=color, ms=3.5, lw=0.8,
+                    mfc="white")
+    out = np.asarray(result.outliers, dtype=int)
+    if len(out):
+        ax.plot(out + 1, _positive(e["fit_after"][out] * 1e3), "o", ms=9, mfc="none", mec=OUTLIER,
+                mew=1.3, label="outlier")
+    ax.set_yscale("log")
+    ax.set_ylabel("position error (mm)")
+    _pose_axis(ax, n_fit, n_held)
+    ax.grid(True, which="major", color="0.85", lw=0.6)
+    ax.legend(fontsize=8, loc="best", framealpha=0.9)
+    ax.set_title("Position error per pose", fontsize=10, pad=14 if n_held else 6)
+    return ax
+
+
+def plot_histogram(result, holdout=None, ax=None, bins=30):
+    """Histogram of the position errors before and after calibration (mm, log-spaced bins).
+
+    Returns
+    -------
+    ax : matplotlib Axes
+    """
+    from ._report import pose_errors
+    ax = new_axes() if ax is None else ax
+    e = pose_errors(result, holdout)
+    groups = [("before, all poses", np.concatenate([e["fit_before"], e["held_before"]]), BEFORE, "-"),
+              ("after, fit poses", e["fit_after"], AFTER, "-")]
+    if len(e["held_after"]):
+        groups.append(("after, held-out poses", e["held_after"], AFTER, "--"))
+    values = np.concatenate([g[1] for g in groups]) * 1e3
+    values = values[values > 0]
+    lo, hi = (values.min(), values.max()) if len(values) else (1e-6, 1.0)
+    if hi <= lo * 1.01:
+        lo, hi = lo / 2, hi * 2
+    edges = np.geomspace(lo, hi, bins + 1)
+    for label, v, color, ls in groups:
+        ax.hist(np.clip(v * 1e3, lo, hi), bins=edges, histtype="step", color=color, ls=ls, lw=1.5,
+                label=f"{label} ({len(v)})")
+    ax.set_xscale("log")
+    ax.set_xlabel("position error (mm)")
+    ax.set_ylabel("poses")
+    ax.grid(True, color="0.88", lw=0.6)
+    ax.legend(fontsize=8, loc="best", framealpha=0.9)
+    ax.set_title("Error histogram", fontsize=10)
+    return ax
+
+
+def plot_residuals(result, data, holdout=None, ax=None, orientation=False):
+    """Residuals per axis after calibration (model minus measured), per pose.
+
+    Parameters
+    ----------
+    result : CalibrationResult
+    data : Measurements, the fit data
+    holdout : Measurements, optional
+    ax : matplotlib Axes, optional
+    orientation : bool, the orientation residuals (rotation vector, deg) instead of position (mm)
+
+    Returns
+    -------
+    ax : matplotlib Axes
+    """
+    from ._report import axis_residuals
+    ax = new_axes() if ax is None else ax
+    scale, unit, names = (np.degrees(1.0), "deg", ("rx", "ry", "rz")) if orientation else (1e3, "mm", ("x", "y", "z"))
+    key = "rotation" if orientation else "position"
+    fit = axis_residuals(result.robot, data)[key] * scale
+    held = axis_residuals(result.robot, holdout)[key] * scale if holdout is not None else np.zeros((0, 3))
+    n_fit, n_held = len(fit), len(held)
+    x_fit = np.arange(1, n_fit + 1)
+    x_held = np.arange(n_fit + 1, n_fit + n_held + 1)
+    for k, (name, color) in enumerate(zip(names, AXIS_COLORS)):
+        ax.plot(x_fit, fit[:, k], "o", color=color, ms=3.5, label=name)
+        if n_held:
+            ax.plot(x_held, held[:, k], "s", color=color, ms=3.5, mfc="white")
+    ax.axhline(0.0, color="0.4", lw=0.8)
+    lim = np.nanmax(np.abs(np.concatenate([fit, held]))) if n_fit + n_held else 1.0
+    if np.isfinite(lim) and lim > 0:
+        ax.set_ylim(-1.15 * lim, 1.15 * lim)
+    ax.set_ylabel(f"residual ({unit})")
+    _pose_axis(ax, n_fit, n_held)
+    ax.grid(True, color="0.88", lw=0.6)
+    ax.legend(fontsize=8, loc="best", ncol=3, framealpha=0.9)
+    what = "Orientation" if orientation else "Position"
+    ax.set_title(f"{what} residuals per axis after calibration", fontsize=10, pad=14 if n_held else 6)
+    return ax
+
+
+def plot_singular_values(result, ax=None):
+    """Singular values of the column-scaled identification Jacobian (log scale).
+
+    Returns
+    -------
+    ax : matplotlib Axes
+    """
+    from ._identify import ILL_CONDITIONED
+    ax = new_axes() if ax is None else ax
+    s = np.asarray(result.singular_values, dtype=float)
+    k = np.arange(1, len(s) + 1)
+    if len(s):
+        ax.vlines(k, s.min() / 3 if s.min() > 0 else 1e-16, s, color=AFTER, lw=1.2)
+        ax.plot(k, s, "o", color=AFTER, ms=4)
+        ax.axhline(s.max() / ILL_CONDITIONED, color=OUTLIER, ls="--", lw=1,
+                   label=f"largest / {ILL_CONDITIONED:.0e} (ill-conditioned below)")
+        ax.legend(fontsize=8, loc="upper right", framealpha=0.9)
+        ax.set_xlim(0.3, len(s) + 0.7)
+    ax.set_yscale("log")
+    ax.set_xlabel("index (identified parameters: %d)" % len(s))
+    ax.set_ylabel("singular value")
+    ax.grid(True, which="major", color="0.88", lw=0.6)
+    ax.set_title(f"Singular values of the scaled Jacobian (condition {result.condition_number:.3g})",
+                 fontsize=10)
+    return ax
+
+
+def png_bytes(ax, dpi=100) -> bytes:
+    """The figure holding ``ax`` as PNG bytes (the figure is closed if pyplot owns it)."""
+    import io
+    fig = ax.figure
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=dpi, metadata={"Software": None})
+    if "matplotlib.pyplot" in sys.modules:
+        import matplotlib.pyplot as plt
+        plt.close(fig)
+    return buf.getvalue()
+
+
+def _positive(v):
+    """Values for a log axis: zeros (exact fits) drawn at the axis' floor instead of dropped."""
+    v = np.asarray(v, dtype=float)
+    pos = v[v > 0]
+    floor = pos.min() / 2 if len(pos) else 1e-12
+    return np.where(v > 0, v, floor)
