@@ -1,0 +1,167 @@
+"""Commands: import-ur, export, compensate (docs/ur.md)."""
+
+from __future__ import annotations
+
+import io
+import math
+import sys
+
+import numpy as np
+
+from ._errors import ComputationError, InputError
+
+
+def cmd_import_ur(args):
+    from ._robotfile import dumps_robot
+    from ._io import write_atomic
+    from ._ur import check_same_fk, ur_robot
+    raw = ur_robot(args.urcontrol, args.calibration, name=args.name, convert=False)
+    robot = ur_robot(args.urcontrol, args.calibration, name=args.name)
+    dev = check_same_fk(raw, robot, "import-ur")
+    write_atomic(args.out, dumps_robot(robot))
+    big = max(abs(raw.param(f"d{i}")) for i in range(1, 7))
+    out = {"out": args.out, "max_abs_d_controller_m": big,
+           "max_abs_d_written_m": max(abs(robot.param(f"d{i}")) for i in range(1, 7)),
+           "fk_difference_m": dev, "hayati_links": [i for i in range(1, 7) if robot.param(f"beta{i}") != 0.0]}
+    if args.json:
+        from ._cmd_core import print_json
+        print_json(out)
+    else:
+        print(f"wrote {args.out}: links {out['hayati_links']} with beta (controller |d| up to {big:.4g} m, "
+              f"written up to {out['max_abs_d_written_m']:.4g} m); forward kinematics equal to {dev:.2g} m")
+    return 0
+
+
+def _load_nominal(value, args):
+    """``--nominal``: a urcontrol.conf (nominal [DH]) or a robot."""
+    from pathlib import Path
+    from ._cmd_core import load_robot_arg
+    if value is None:
+        return None
+    if Path(value).suffix.lower() == ".conf":
+        return value
+    return load_robot_arg(args, value)
+
+
+def cmd_export(args):
+    from ._cmd_core import load_robot_arg
+    from ._export import export_text
+    from ._io import write_atomic
+    robot = load_robot_arg(args, args.robot_file)
+    text = export_text(robot, args.format, nominal=_load_nominal(args.nominal, args))
+    write_atomic(args.out, text)
+    print(f"wrote {args.out} ({args.format})")
+    return 0
+
+
+def cmd_compensate(args):
+    from ._cmd_core import load_robot_arg
+    from ._compensate import compensate, read_targets, solve_with_restarts
+    from ._data import ANGLE_UNITS, LENGTH_UNITS
+    from ._io import write_atomic
+    from ._model import JointType
+    model = load_robot_arg(args, args.model)
+    nominal = load_robot_arg(args, args.nominal) if args.nominal else None
+    if not args.cartesian and nominal is None:
+        raise InputError("compensate: joint targets need --nominal (or use --cartesian)")
+    if nominal is not None and args.nominal_frames:
+        model = model.with_frame("base", nominal.frame("base")).with_frame("tool", nominal.frame("tool"))
+    opts = dict(length_scale=args.length_scale, max_iterations=args.max_iterations,
+                tol_position=args.tol_mm * 1e-3, tol_angle=math.radians(args.tol_deg))
+    if not args.cartesian:
+        if nominal.n_joints != model.n_joints:
+            raise InputError(f"--nominal {args.nominal}: {nominal.n_joints} joints, --model has {model.n_joints}")
+        q, _, _ = read_targets(args.targets, nominal, joint_unit=args.joint_unit, length_unit=args.length_unit)
+        res = compensate(model, nominal, q, **opts)
+    else:
+        q, target, orient = read_targets(args.targets, model, cartesian=True, joint_unit=args.joint_unit,
+                                         length_unit=args.length_unit, angle_unit=args.angle_unit)
+        if q is None:
+            q = np.broadcast_to(_start(args, model), (len(target), model.n_joints)).copy()
+        res = solve_with_restarts(model, target, q, args.restarts, args.seed, orientation=orient, **opts)
+    if args.strict and not res.success.all():
+        bad = np.flatnonzero(~res.success)
+        raise ComputationError(f"compensate: {len(bad)} of {len(res.q)} rows did not converge (first: "
+                               f"data row {bad[0] + 1}, {res.status[bad[0]]}); no file written")
+    jf = np.array([1.0 / (ANGLE_UNITS[args.joint_unit] if t is JointType.REVOLUTE else LENGTH_UNITS[args.length_unit])
+                   for t in model.joint_types])
+    buf = io.StringIO()
+    buf.write(",".join(list(model.joint_names) + ["position_error_mm", "angle_error_deg", "status",
+                                                  "iterations", "condition"]) + "\n")
+    for k in range(len(res.q)):
+        cells = [repr(float(v)) for v in res.q[k] * jf]
+        cells += [f"{res.position_error[k] * 1e3:.3e}", f"{math.degrees(res.angle_error[k]):.3e}",
+                  res.status[k], str(int(res.iterations[k])), f"{res.condition[k]:.3g}"]
+        buf.write(",".join(cells) + "\n")
+    write_atomic(args.out, buf.getvalue())
+    summary = res.summary()
+    for k in np.flatnonzero(~res.success)[:20]:
+        print(f"row {k + 1}: {res.status[k]} (residual {res.position_error[k] * 1e3:.3g} mm, "
+              f"{math.degrees(res.angle_error[k]):.3g} deg, condition {res.condition[k]:.3g})", file=sys.stderr)
+    if args.json:
+        from ._cmd_core import print_json
+        print_json(summary)
+    else:
+        print(f"wrote {args.out}: {summary['converged']} of {summary['n']} rows converged; max residual "
+              f"{summary['max_position_error_mm']:.2g} mm, {summary['max_angle_error_deg']:.2g} deg")
+    return 0
+
+
+def _start(args, robot):
+    from ._data import ANGLE_UNITS
+    if args.start is None:
+        lim = np.where(np.isfinite(robot.limits), robot.limits, 0.0)
+        return lim.mean(axis=1)
+    try:
+        vals = [float(v) for v in args.start.split(",")]
+    except ValueError:
+        raise InputError(f"--start {args.start!r}: expected {robot.n_joints} comma-separated numbers") from None
+    if len(vals) != robot.n_joints:
+        raise InputError(f"--start: expected {robot.n_joints} values, got {len(vals)}")
+    return np.array(vals) * ANGLE_UNITS[args.joint_unit]
+
+
+def register(sub):
+    from ._cmd_core import add_data_args, add_robot_args
+    p = sub.add_parser("import-ur", help="a Universal Robots controller's calibration as a robot file")
+    p.add_argument("calibration", metavar="CALIBRATION.conf", help="calibration.conf ([mounting] deltas)")
+    p.add_argument("--urcontrol", required=True, metavar="URCONTROL.conf", help="urcontrol.conf ([DH])")
+    p.add_argument("--out", required=True, metavar="ROBOT.yaml")
+    p.add_argument("--name", default="ur", help="the robot's name in the file")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=cmd_import_ur)
+
+    p = sub.add_parser("export", help="write a robot as ur_description kinematics, URDF or UR [mounting]")
+    p.add_argument("robot_file", metavar="ROBOT")
+    p.add_argument("--format", required=True, choices=("ur-kinematics", "urdf", "ur-calibration"))
+    p.add_argument("--out", required=True, metavar="FILE")
+    p.add_argument("--nominal", metavar="NOMINAL",
+                   help="ur-calibration: the nominal DH (urcontrol.conf, or a robot such as ur5e)")
+    p.add_argument("--tip")
+    p.add_argument("--root")
+    p.set_defaults(func=cmd_export)
+
+    p = sub.add_parser("compensate", help="corrected joints for a calibrated model")
+    p.add_argument("targets", metavar="JOINTS.csv", help="joint targets (q1..qn), or poses with --cartesian")
+    add_robot_args(p, "--model")
+    p.add_argument("--nominal", metavar="NOMINAL", help="the controller's model (joint targets)")
+    p.add_argument("--out", required=True, metavar="CORRECTED.csv")
+    p.add_argument("--cartesian", action="store_true",
+                   help="targets are poses x y z [rx ry rz] (start joints from joint columns, else --start)")
+    p.add_argument("--angle-unit", choices=("rad", "deg"), default="rad",
+                   help="--cartesian: unit of the rotation vector's angle (default rad)")
+    p.add_argument("--start", metavar="Q1,..,QN", help="--cartesian: start joints (joint unit)")
+    p.add_argument("--restarts", type=int, default=8, help="--cartesian: random restarts per failed row")
+    p.add_argument("--seed", type=int, default=0, help="seed of the restarts")
+    p.add_argument("--nominal-frames", action="store_true",
+                   help="use the nominal's base and tool in the model (when the calibration's are "
+                        "the measurement set-up's)")
+    p.add_argument("--length-scale", type=float, default=0.1, metavar="M",
+                   help="weight of orientation against position where not square (default 0.1 m)")
+    p.add_argument("--max-iterations", type=int, default=100)
+    p.add_argument("--tol-mm", type=float, default=1e-6, help="position residual counted as reached")
+    p.add_argument("--tol-deg", type=float, default=1e-7, help="angle residual counted as reached")
+    p.add_argument("--strict", action="store_true", help="exit 1 and write nothing unless every row converges")
+    p.add_argument("--json", action="store_true")
+    add_data_args(p)
+    p.set_defaults(func=cmd_compensate)
