@@ -55,7 +55,11 @@ def main(argv=None) -> int:
         if not getattr(args, "func", None):
             parser.print_help()
             return 2
-        return int(args.func(args) or 0)
+        from ._validate import cli_session  # warnings as `warning:` lines; inputs never written
+        with cli_session():
+            return int(args.func(args) or 0)
+    except SystemExit as exc:  # --help and --version end here: a status, not an exception
+        return exc.code if isinstance(exc.code, int) else 0
     except _UsageError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2

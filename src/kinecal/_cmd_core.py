@@ -107,7 +107,7 @@ def provenance(args, files=(), seed=None, **extra) -> dict:
     import scipy
 
     from . import __version__
-    from ._report import sha256_file
+    from ._io import sha256_file
     out = []
     for role, value in files:
         if value is None:
@@ -224,7 +224,7 @@ def held_table(result, skip_user=False) -> str:
     """Parameters held at their given values, with the reason."""
     rows = [[n, why] for n, why in result.unidentifiable.items()
             if not (skip_user and why == "held by the user")]
-    return format_table(["held parameter", "why"], rows) if rows else "(none)"
+    return format_table(["held parameter", "why"], rows, left=2) if rows else "(none)"
 
 
 def _error_line(label, e):
@@ -245,22 +245,6 @@ def _check_positive(value, flag):
     from ._errors import InputError
     if value is not None and not (math.isfinite(value) and value > 0):
         raise InputError(f"{flag} {value}: must be a positive number")
-
-
-def equations(data) -> int:
-    """Scalar equations of a measurement set: 3 per point, 3 more per measured orientation."""
-    return 3 * len(data) + 3 * data.n_rotation
-
-
-def check_redundancy(result, data):
-    """InputError when the data leave no residual to judge the fit by (too few rows)."""
-    from ._errors import InputError
-    n_eq = equations(data)
-    if n_eq <= result.rank:
-        need = result.rank // (6 if data.n_rotation == len(data) else 3) + 1
-        raise InputError(f"{data.source}: too few rows to identify anything: {len(data)} rows give "
-                         f"{n_eq} equations for {result.rank} identifiable parameters, which they fit "
-                         f"exactly with nothing left to check the fit; give at least {need} rows")
 
 
 def holdout_errors(before_robot, after_robot, data, prefix="holdout_") -> dict:
@@ -312,7 +296,6 @@ def cmd_calibrate(args):
                   drop_outliers=args.drop_outliers)
     with progress(f"calibrating: {len(fit)} rows, {len(kwargs['free'])} candidate parameters"):
         res = calibrate(robot, fit, **kwargs)
-    check_redundancy(res, fit)
     summary = res.summary()
     summary["outliers"] = [int(fit_idx[i]) for i in res.outliers]  # rows of the whole file
     summary["data"] = str(args.data)

@@ -1,0 +1,335 @@
+"""The command line: every command's --help, bad input (exit 2, one line, no file), the
+commands' outputs, and one run of the installed ``kinecal`` script."""
+
+import io
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import kinecal
+from kinecal._cli import build_parser, main
+from kinecal._cmd_core import format_table, progress
+
+HEADER = "q1,q2,q3,q4,q5,q6,x,y,z\n"
+
+
+def run(capsys, *argv):
+    rc = main([str(a) for a in argv])
+    out, err = capsys.readouterr()
+    return rc, out, err
+
+
+def commands():
+    parser = build_parser()
+    sub = next(a for a in parser._actions if a.__class__.__name__ == "_SubParsersAction")
+    return sorted(sub.choices)
+
+
+@pytest.fixture(scope="module")
+def sim_csv(tmp_path_factory):
+    """40 simulated measurements of the seed's actual UR5 (seeded), as a CSV in SI units."""
+    folder = tmp_path_factory.mktemp("sim")
+    path = folder / "sim.csv"
+    assert main(["simulate", "--robot", "ur5-seed", "--actual", "ur5-seed-actual", "--poses", "40",
+                 "--out", str(path), "--seed", "5"]) == 0
+    return path
+
+
+# -- help ---------------------------------------------------------------------------------------
+def test_core_commands_are_registered():
+    assert {"demo", "calibrate", "evaluate", "simulate", "robots", "show"} <= set(commands())
+
+
+@pytest.mark.parametrize("command", commands())
+def test_every_command_has_help(capsys, command):
+    rc, out, err = run(capsys, command, "--help")
+    assert rc == 0
+    assert out.startswith(f"usage: kinecal {command}")
+    assert err == ""
+
+
+def test_top_level_help_and_version(capsys):
+    rc, out, _ = run(capsys, "--help")
+    assert rc == 0 and "calibrate" in out and "demo" in out
+    rc, out, _ = run(capsys, "--version")
+    assert rc == 0 and out.strip() == f"kinecal {kinecal.__version__}"
+
+
+def test_unknown_option_is_a_usage_error(capsys):
+    rc, out, err = run(capsys, "robots", "--frobnicate")
+    assert rc == 2
+    assert err.startswith("error:") and len(err.strip().splitlines()) == 1
+
+
+# -- bad input: exit 2, one `error:` line naming the problem, no output file ---------------------
+ROW = "0.1,0.2,0.3,0.4,0.5,0.6,0.1,0.2,0.3\n"
+BAD_CSV = {
+    "nan": (HEADER + ROW * 5 + "0.1,nan,0.3,0.4,0.5,0.6,0.1,0.2,0.3\n", "not finite"),
+    "non-numeric": (HEADER + ROW * 5 + "0.1,abc,0.3,0.4,0.5,0.6,0.1,0.2,0.3\n", "'abc' is not a number"),
+    "missing-column": ("q1,q2,q3,q4,q5,q6,x,y\n" + "0,0,0,0,0,0,0,0\n" * 5, "missing column 'z'"),
+    "too-few-joints": ("q1,q2,q3,q4,q5,x,y,z\n" + "0,0,0,0,0,0,0,0\n" * 5, "6 joints"),
+    "too-many-joints": ("q1,q2,q3,q4,q5,q6,q7,x,y,z\n" + "0,0,0,0,0,0,0,0,0,0\n" * 5, "6 joints"),
+    "empty": ("", "empty"),
+    "header-only": (HEADER, "no data rows"),
+    "one-row": (HEADER + ROW, "too few poses"),
+    "ragged": (HEADER + ROW * 3 + "0.1,0.2,0.3\n", "line 5: 3 cells"),
+}
+
+
+def assert_one_error(rc, err, match):
+    assert rc == 2
+    lines = err.strip().splitlines()
+    assert len(lines) == 1, err
+    assert lines[0].startswith("error:")
+    assert match in lines[0]
+    assert "Traceback" not in err
+
+
+@pytest.mark.parametrize("case", sorted(BAD_CSV))
+def test_bad_measurement_file(capsys, tmp_path, case):
+    text, match = BAD_CSV[case]
+    data = tmp_path / f"{case}.csv"
+    data.write_text(text)
+    out = tmp_path / "out.yaml"
+    rc, _, err = run(capsys, "calibrate", data, "--robot", "ur5-seed", "--out", out)
+    assert_one_error(rc, err, match)
+    assert str(data.name) in err
+    assert not out.exists()
+    assert sorted(p.name for p in tmp_path.iterdir()) == [data.name]  # no temporary left either
+
+
+@pytest.mark.parametrize("case", ["nan", "missing-column", "ragged", "empty"])
+def test_bad_measurement_file_evaluate(capsys, tmp_path, case):
+    text, match = BAD_CSV[case]
+    data = tmp_path / "d.csv"
+    data.write_text(text)
+    rc, out, err = run(capsys, "evaluate", "ur5-seed", data, "--json")
+    assert_one_error(rc, err, match)
+    assert out == ""
+
+
+def test_missing_file(capsys, tmp_path):
+    out = tmp_path / "out.yaml"
+    rc, _, err = run(capsys, "calibrate", tmp_path / "nope.csv", "--robot", "ur5-seed", "--out", out)
+    assert_one_error(rc, err, "no such file")
+    assert not out.exists()
+
+
+GOOD_JOINT = "  - {theta: 0.0, d: 0.1, a: 0.2, alpha: 0.0}\n"
+BAD_ROBOT = {
+    "missing-key": ("joints:\n  - {theta: 0.0, d: 0.1, a: 0.2}\n", "missing key 'alpha'"),
+    "misspelled-key": ("joints:\n  - {theta: 0.0, d: 0.1, a: 0.2, alhpa: 0.0}\n", "did you mean 'alpha'"),
+    "non-numeric": ("joints:\n  - {theta: 0.0, d: abc, a: 0.2, alpha: 0.0}\n", "expected a number"),
+    "unknown-convention": ("convention: weird\njoints:\n" + GOOD_JOINT, "unknown convention 'weird'"),
+    "not-yaml": ("joints: [\n", "not valid YAML"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BAD_ROBOT))
+def test_bad_robot_file(capsys, tmp_path, sim_csv, case):
+    text, match = BAD_ROBOT[case]
+    robot = tmp_path / f"{case}.yaml"
+    robot.write_text(text)
+    out = tmp_path / "out.yaml"
+    rc, _, err = run(capsys, "calibrate", sim_csv, "--robot", robot, "--out", out)
+    assert_one_error(rc, err, match)
+    assert robot.name in err
+    assert not out.exists()
+    rc, _, err = run(capsys, "show", robot)
+    assert_one_error(rc, err, match)
+
+
+def test_unknown_builtin(capsys, tmp_path, sim_csv):
+    out = tmp_path / "out.yaml"
+    rc, _, err = run(capsys, "calibrate", sim_csv, "--robot", "ur5x", "--out", out)
+    assert_one_error(rc, err, "not a built-in robot (did you mean 'ur5'?)")
+    assert not out.exists()
+    rc, _, err = run(capsys, "show", "no-such-robot")
+    assert_one_error(rc, err, "not a built-in robot")
+
+
+def test_bad_options(capsys, tmp_path, sim_csv):
+    out = tmp_path / "out.yaml"
+    for extra, match in ((["--holdout", "1.5"], "--holdout 1.5"),
+                         (["--prior-sigma-mm", "-1"], "positive"),
+                         (["--fix", "bsae"], "unknown parameter or group 'bsae'"),
+                         (["--cv", "1"], "--cv 1"),
+                         (["--method", "newton"], "invalid choice")):
+        rc, _, err = run(capsys, "calibrate", sim_csv, "--robot", "ur5-seed", "--out", out, *extra)
+        assert_one_error(rc, err, match)
+        assert not out.exists()
+    rc, _, err = run(capsys, "calibrate", sim_csv, "--robot", "ur5-seed", "--out", tmp_path / "no" / "o.yaml")
+    assert_one_error(rc, err, "does not exist")
+
+
+def test_failed_run_leaves_existing_output_and_never_writes_input(capsys, tmp_path, sim_csv):
+    out = tmp_path / "out.yaml"
+    out.write_text("earlier result\n")
+    bad = tmp_path / "bad.csv"
+    bad.write_text(BAD_CSV["nan"][0])
+    rc, _, err = run(capsys, "calibrate", bad, "--robot", "ur5-seed", "--out", out)
+    assert rc == 2 and out.read_text() == "earlier result\n"
+    before = sim_csv.read_bytes()
+    rc, _, err = run(capsys, "calibrate", sim_csv, "--robot", "ur5-seed", "--out", sim_csv)
+    assert_one_error(rc, err, "input")
+    assert sim_csv.read_bytes() == before
+
+
+# -- calibrate, evaluate ------------------------------------------------------------------------
+def test_calibrate_json_holdout_cv(capsys, tmp_path, sim_csv):
+    out = tmp_path / "cal.yaml"
+    rc, stdout, err = run(capsys, "calibrate", sim_csv, "--robot", "ur5-seed", "--out", out, "--json",
+                          "--fix", "base,tool", "--holdout", "0.25", "--seed", "2", "--cv", "3")
+    assert rc == 0, err
+    s = json.loads(stdout)
+    for key in ("rank", "identified", "fixed", "rms_mm", "mean_mm", "max_mm", "outliers", "warnings",
+                "unidentifiable", "holdout_n", "holdout_mean_mm", "holdout_max_mm", "holdout_rms_mm",
+                "holdout_before_mean_mm", "holdout_rows", "cv_k", "cv_mean_mm", "cv_folds", "seed"):
+        assert key in s, key
+    assert s["rank"] == len(s["identified"]) > 0
+    assert set(s["identified"]).isdisjoint(s["fixed"])
+    assert "base.x" in s["fixed"] and s["unidentifiable"]["base.x"] == "held by the user"
+    assert s["holdout_n"] == 10 and len(s["holdout_rows"]) == 10 and s["seed"] == 2
+    # noise 0.02 mm: the held-out error falls from centimetres to the noise
+    assert s["holdout_before_mean_mm"] > 10 and s["holdout_mean_mm"] < 0.1
+    assert s["cv_k"] == 3 and len(s["cv_folds"]) == 3 and s["cv_mean_mm"] < 0.1
+    # the calibrated file is a robot file that evaluate reads
+    rc, stdout, _ = run(capsys, "evaluate", out, sim_csv, "--json")
+    ev = json.loads(stdout)
+    assert rc == 0 and set(ev) == {"n", "mean_mm", "rms_mm", "max_mm"} and ev["n"] == 40
+    assert ev["mean_mm"] < 0.1
+    rc, stdout, _ = run(capsys, "evaluate", "ur5-seed", sim_csv, "--json")
+    assert json.loads(stdout)["mean_mm"] > 10
+
+
+def test_calibrate_same_seed_same_split(capsys, tmp_path, sim_csv):
+    a, b = [json.loads(run(capsys, "calibrate", sim_csv, "--robot", "ur5-seed", "--out", tmp_path / f"{k}.yaml",
+                           "--json", "--fix", "base,tool", "--holdout", "0.3", "--seed", "9")[1])
+            for k in "ab"]
+    assert a["holdout_rows"] == b["holdout_rows"]
+    assert a["holdout_mean_mm"] == b["holdout_mean_mm"]
+
+
+def test_calibrate_human_output_and_units(capsys, tmp_path, sim_csv):
+    # the same data in mm and degrees
+    data = kinecal.read_measurements(sim_csv, kinecal.load_robot("ur5-seed"))
+    mm = tmp_path / "mm.csv"
+    rows = np.hstack([np.degrees(data.q), data.position * 1e3])
+    mm.write_text(HEADER + "".join(",".join(repr(float(v)) for v in r) + "\n" for r in rows))
+    out = tmp_path / "cal.yaml"
+    rc, stdout, err = run(capsys, "calibrate", mm, "--robot", "ur5-seed", "--out", out, "--fix", "base,tool",
+                          "--length-unit", "mm", "--joint-unit", "deg", "--method", "gauss-newton")
+    assert rc == 0, err
+    assert "parameter" in stdout and "std error" in stdout and "held at their given values" in stdout
+    assert "indistinguishable from" in stdout and "held by the user" in stdout
+    assert f"wrote {out}" in stdout
+    cal = kinecal.load_robot(out)
+    e = kinecal.evaluate(cal, data)
+    assert e["mean_mm"] < 0.1
+
+
+def test_calibrate_report(capsys, tmp_path, sim_csv):
+    out, html = tmp_path / "cal.yaml", tmp_path / "report.html"
+    rc, _, err = run(capsys, "calibrate", sim_csv, "--robot", "ur5-seed", "--out", out, "--fix", "base,tool",
+                     "--holdout", "0.3", "--seed", "1", "--report", html)
+    assert rc == 0, err
+    text = html.read_text()
+    assert "<html" in text.lower() and "data:image/" in text
+    assert kinecal.InputError.__module__  # the report names the data file and its hash
+    import hashlib
+    assert hashlib.sha256(sim_csv.read_bytes()).hexdigest() in text
+
+
+# -- simulate, robots, show ---------------------------------------------------------------------
+def test_simulate_records_seed_and_is_reproducible(capsys, tmp_path):
+    paths = []
+    for k in "ab":
+        p = tmp_path / f"{k}.csv"
+        rc, out, err = run(capsys, "simulate", "--robot", "ur5e", "--perturb-mm", "0.5", "--poses", "12",
+                           "--orientation", "--seed", "11", "--out", p, "--save-actual", tmp_path / f"{k}.yaml")
+        assert rc == 0, err
+        assert "seed 11" in out
+        paths.append(p)
+    assert paths[0].read_text() == paths[1].read_text()
+    meta = json.loads(Path(str(paths[0]) + ".json").read_text())
+    assert meta["seed"] == 11 and meta["perturbation"]["length_sigma_mm"] == 0.5
+    assert meta["provenance"]["command"].startswith("kinecal simulate")
+    robot = kinecal.load_robot("ur5e")
+    data = kinecal.read_measurements(paths[0], robot)
+    assert len(data) == 12 and data.n_rotation == 12
+    actual = kinecal.load_robot(tmp_path / "a.yaml")
+    assert kinecal.evaluate(actual, data)["mean_mm"] < 0.1  # noise 0.02 mm
+    assert 0.05 < kinecal.evaluate(robot, data)["mean_mm"]
+
+
+def test_simulate_bad_input(capsys, tmp_path):
+    out = tmp_path / "s.csv"
+    rc, _, err = run(capsys, "simulate", "--robot", "ur5e", "--actual", "kuka-iiwa14", "--poses", "3", "--out", out)
+    assert_one_error(rc, err, "joints")
+    rc, _, err = run(capsys, "simulate", "--robot", "ur5e", "--poses", "0", "--out", out)
+    assert_one_error(rc, err, "--poses 0")
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_robots_and_show(capsys, tmp_path):
+    rc, out, _ = run(capsys, "robots")
+    assert rc == 0
+    for name in kinecal.builtin_names():
+        assert name in out
+    rc, out, _ = run(capsys, "show", "ur5-seed")
+    assert rc == 0 and "d [mm]" in out and "alpha [deg]" in out and "base: xyz [mm]" in out
+    assert "89.4600" in out and "90.0000" in out  # d1 = 0.08946 m, alpha1 = pi/2
+    rc, out, _ = run(capsys, "show", "ur5-seed", "--yaml")
+    f = tmp_path / "r.yaml"
+    f.write_text(out)
+    np.testing.assert_allclose(kinecal.load_robot(f).params, kinecal.load_robot("ur5-seed").params)
+
+
+def test_format_table_aligns():
+    t = format_table(["a", "bb"], [["x", "1.0"], ["yyy", "22.50"]]).splitlines()
+    assert t[0] == "a       bb" and t[2] == "x      1.0" and t[3] == "yyy  22.50"
+
+
+def test_progress_shows_only_on_a_terminal():
+    class Tty(io.StringIO):
+        def isatty(self):
+            return True
+
+    import time
+    tty, pipe = Tty(), io.StringIO()
+    for stream in (tty, pipe):
+        with progress("working", stream=stream, delay=0.0, interval=0.01):
+            time.sleep(0.05)
+    assert "working ..." in tty.getvalue() and tty.getvalue().endswith("\r")
+    assert pipe.getvalue() == ""
+
+
+# -- the tutorial's real data -------------------------------------------------------------------
+def test_tutorial_ur5e_pendant(capsys, tmp_path, real_data):
+    data = real_data / "ur5e-pendant" / "joint-eef-data.csv"
+    rc, out, _ = run(capsys, "evaluate", "ur5e", data, "--json")
+    nominal = json.loads(out)
+    assert rc == 0 and nominal["n"] == 18 and 0.8 < nominal["mean_mm"] < 1.5  # README: about 1.08 mm
+    cal = tmp_path / "ur5e-calibrated.yaml"
+    rc, out, err = run(capsys, "calibrate", data, "--robot", "ur5e", "--out", cal, "--holdout", "0.3",
+                       "--seed", "1", "--json")
+    assert rc == 0, err
+    s = json.loads(out)
+    assert s["holdout_n"] == 5 and s["holdout_mean_mm"] < 0.3 * s["holdout_before_mean_mm"]
+    assert "mean_deg" in s
+
+
+# -- the installed script -----------------------------------------------------------------------
+def test_installed_script(tmp_path):
+    exe = Path(sys.executable).with_name("kinecal")
+    assert exe.exists(), exe
+    p = subprocess.run([str(exe), "evaluate", "ur5-seed", str(tmp_path / "missing.csv")],
+                       capture_output=True, text=True, timeout=60)
+    assert p.returncode == 2 and p.stdout == ""
+    assert p.stderr.startswith("error:") and len(p.stderr.strip().splitlines()) == 1
+    p = subprocess.run([str(exe), "show", "ur5-seed"], capture_output=True, text=True, timeout=60)
+    assert p.returncode == 0 and "ur5-seed" in p.stdout
