@@ -53,3 +53,13 @@ def write_atomic(path, content, mode="w") -> None:
         except FileNotFoundError:
             pass
         raise
+
+
+def sha256_file(path) -> str:
+    """The SHA-256 of a file's bytes, hex."""
+    import hashlib
+    h = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for chunk in iter(lambda: fh.read(1 << 20), b""):
+            h.update(chunk)
+    return h.hexdigest()
