@@ -180,7 +180,7 @@ def test_calibrate_rejects_bad_arguments(seed_robots):
     with pytest.raises(kinecal.InputError, match="identify no parameter"):
         kinecal.calibrate(ref, data, fix=["base", "tool", "joints"])
     few = data.subset([0])
-    with pytest.raises(kinecal.InputError, match="1 rows give 3 equations"):
+    with pytest.raises(kinecal.InputError, match="1 row .*too few poses"):
         kinecal.calibrate(ref, few, fix=["base", "tool"])
 
 

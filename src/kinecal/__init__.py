@@ -8,7 +8,8 @@
 
 from ._data import Measurements, read_measurements, write_measurements
 from ._errors import ComputationError, InputError, KinecalError
-from ._evaluate import cross_validate, evaluate, predicted_position_std, split_holdout
+from ._evaluate import (cross_validate, evaluate, predicted_position_std, predicted_workspace_error,
+                        split_holdout)
 from ._identify import (CalibrationResult, Identifiability, calibrate, identifiability,
                         register_frames, residuals, row_errors)
 from ._kinematics import forward_kinematics, identification_jacobian, joint_frames
@@ -30,7 +31,7 @@ __all__ = [
     "InputError", "JointType", "KinecalError", "Measurements", "Motion", "Robot", "builtin_names",
     "calibrate", "cross_validate", "dh_robot", "dh_rows", "dumps_robot", "evaluate",
     "forward_kinematics", "identifiability", "identification_jacobian", "joint_frames",
-    "load_robot", "predicted_position_std", "random_configurations", "random_robot",
+    "load_robot", "predicted_position_std", "predicted_workspace_error", "random_configurations", "random_robot",
     "read_measurements", "register_frames", "residuals", "row_errors", "save_robot",
     "simulate_measurements", "split_holdout", "write_measurements",
 ]

@@ -84,3 +84,21 @@ def cross_validate(robot, data, k=5, rng=None, **kwargs) -> dict:
     e = np.concatenate(errs)
     return {"k": k, "folds": out, "mean_mm": float(e.mean() * 1e3),
             "rms_mm": float(np.sqrt(np.mean(e ** 2)) * 1e3), "max_mm": float(e.max() * 1e3)}
+
+
+def predicted_workspace_error(result, n=2000, rng=None, limits=None) -> dict:
+    """Predicted position uncertainty of a calibrated model over its workspace.
+
+    Draws ``n`` configurations uniformly within the joint limits (seeded) and evaluates
+    :func:`predicted_position_std` there.
+
+    Returns
+    -------
+    dict with ``rms_mm`` (the RMS predicted position error), ``p50_mm``, ``p95_mm``,
+    ``max_mm`` and ``n``
+    """
+    from ._simulate import random_configurations
+    q = random_configurations(result.robot, n, rng, limits=limits)
+    s = predicted_position_std(result, q) * 1e3
+    return {"n": int(n), "rms_mm": float(np.sqrt(np.mean(s ** 2))), "p50_mm": float(np.median(s)),
+            "p95_mm": float(np.percentile(s, 95)), "max_mm": float(s.max())}

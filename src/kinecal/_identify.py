@@ -18,14 +18,15 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ._errors import ComputationError, InputError
-from ._kinematics import identification_jacobian
+from ._kinematics import identification_jacobian, rebind
 from ._model import Convention, Robot
 from ._transforms import left_jacobian_inverse, rotvec_from_matrix
 
 METHODS = ("lm", "gauss-newton")
 LOSSES = ("linear", "huber", "soft_l1")
 DEPENDENCY_TOL = 1e-8    # relative residual of a unit column after projection: structural
-ILL_CONDITIONED = 1e4    # condition number of the column-scaled Jacobian that earns a warning
+ILL_CONDITIONED = 1e3    # condition number of the column-scaled Jacobian that earns a warning
+WEAK_DIRECTION = 1e2     # ... and s_max / s_i above which direction i is named as weak
 
 
 # -- residuals ---------------------------------------------------------------------------------
@@ -190,8 +191,8 @@ def identifiability(robot: Robot, data, free=None, *, J=None, tol=DEPENDENCY_TOL
         s, Vt, cond = np.zeros(0), np.zeros((0, 0)), np.inf
     weak = []
     if cond > ILL_CONDITIONED:
-        for i in range(len(s) - 1, -1, -1):
-            if s[0] / s[i] <= ILL_CONDITIONED:
+        for i in range(len(s) - 1, max(len(s) - 4, -1), -1):
+            if s[0] / s[i] <= WEAK_DIRECTION:
                 break
             v = Vt[i]
             top = np.argsort(-np.abs(v))[:4]
@@ -300,26 +301,37 @@ def register_frames(robot: Robot, data, *, estimate_tool=True, iterations=20):
     Robot with the base (and tool translation) set
     """
     from ._kinematics import forward_kinematics
-    r = robot
+    from ._model import FRAME_PARAMS
+    from ._transforms import matrix_from_rpy, rpy_from_matrix
+
+    def frame_values(T):  # as Robot.with_frame writes a frame: x y z yaw pitch roll
+        rpy = rpy_from_matrix(T[:3, :3])
+        return np.array([T[0, 3], T[1, 3], T[2, 3], rpy[2], rpy[1], rpy[0]])
+
+    # the flange poses do not depend on the base and tool being registered: computed once,
+    # and the frames iterate as numbers; one robot is made at the end
+    flange = forward_kinematics(robot.with_frame("base", np.eye(4)).with_frame("tool", np.eye(4)), data.q)
+    names = [f"{f}.{k}" for f in ("base", "tool") for k in FRAME_PARAMS]
+    v = np.array([robot.param(n) for n in names])
     for _ in range(iterations):
-        flange = forward_kinematics(r.with_frame("base", np.eye(4)).with_frame("tool", np.eye(4)), data.q)
-        t = r.frame("tool")[:3, 3]
-        pts = flange[:, :3, :3] @ t + flange[:, :3, 3]
+        Tt = np.eye(4)  # the tool frame as Robot.frame reads it back
+        Tt[:3, :3] = matrix_from_rpy(v[[11, 10, 9]])
+        Tt[:3, 3] = v[6:9]
+        pts = flange[:, :3, :3] @ Tt[:3, 3] + flange[:, :3, 3]
         B = _kabsch(pts, data.position)
-        r_new = r.with_frame("base", B)
+        v_new = v.copy()
+        v_new[:6] = frame_values(B)
         if estimate_tool:
             # p_meas = R_B (R_F t + p_F) + p_B  ->  (R_B R_F) t = p_meas - p_B - R_B p_F
             A = (B[:3, :3] @ flange[:, :3, :3]).reshape(-1, 3)
             b = (data.position - B[:3, 3] - flange[:, :3, 3] @ B[:3, :3].T).ravel()
-            t_new = np.linalg.lstsq(A, b, rcond=None)[0]
-            Tt = r.frame("tool")
-            Tt[:3, 3] = t_new
-            r_new = r_new.with_frame("tool", Tt)
-        if np.allclose(r_new.params, r.params, atol=1e-12):
-            r = r_new
+            Tt[:3, 3] = np.linalg.lstsq(A, b, rcond=None)[0]
+            v_new[6:] = frame_values(Tt)
+        done = np.allclose(v_new, v, atol=1e-12)
+        v = v_new
+        if done:
             break
-        r = r_new
-    return r
+    return robot.with_params(v, names)
 
 
 def _kabsch(src, dst):
@@ -339,17 +351,19 @@ def robust_sigma(r, data):
     return float(s) if s > 0 else float(np.sqrt(np.mean(r ** 2)) or 1.0)
 
 
-def flag_outliers(r, data, sigma, p_quantile=0.999):
+def flag_outliers(r, data, sigma, p_quantile=0.9999):
     """Rows whose weighted residual norm exceeds the chi-square quantile at scale sigma."""
     from scipy.stats import chi2
     d2, dof = _row_norms(r, data)
     lim = chi2.ppf(p_quantile, dof)
+    if not sigma > 0:  # an exact fit: no row stands out
+        return np.array([], dtype=int)
     return np.flatnonzero(d2 / sigma ** 2 > lim)
 
 
 def calibrate(robot: Robot, data, *, fix=(), free=None, method="lm", loss="linear",
               prior_sigma_length=None, prior_sigma_angle=None, register=True,
-              drop_outliers=False, max_iterations=200, outlier_quantile=0.999) -> CalibrationResult:
+              drop_outliers=False, max_iterations=200, outlier_quantile=0.9999) -> CalibrationResult:
     """Identify a robot's parameters from measurements.
 
     Parameters
@@ -400,13 +414,22 @@ def calibrate(robot: Robot, data, *, fix=(), free=None, method="lm", loss="linea
     rows = np.arange(len(data))
     result = _solve(nominal, start, data, candidates, held_given, method, loss,
                     prior_sigma_length, prior_sigma_angle, max_iterations, outlier_quantile)
-    if drop_outliers and len(result["outliers"]):
-        keep = np.setdiff1d(rows, result["outliers"])
-        result2 = _solve(nominal, start, data.subset(keep), candidates, held_given, method, loss,
-                         prior_sigma_length, prior_sigma_angle, max_iterations, outlier_quantile)
-        result2["outliers"] = result["outliers"]
-        result2["used_rows"] = keep
-        result = result2
+    if drop_outliers:
+        # refit without the flagged rows, with the plain least squares that is efficient on
+        # the Gaussian rest, until no further row is flagged (three rounds at most)
+        dropped = np.array([], dtype=int)
+        for _ in range(3):
+            new = np.setdiff1d(result.get("used_rows", rows)[result["outliers"]], dropped)
+            if not len(new):
+                break
+            dropped = np.union1d(dropped, new)
+            keep = np.setdiff1d(rows, dropped)
+            result = _solve(nominal, start, data.subset(keep), candidates, held_given,
+                            "lm" if method == "lm" else method, "linear", prior_sigma_length,
+                            prior_sigma_angle, max_iterations, outlier_quantile)
+            result["used_rows"] = keep
+        if len(dropped):
+            result["outliers"] = dropped
     calibrated = result["robot"]
     eb, ab = row_errors(nominal, data)
     ea, aa = row_errors(calibrated, data)
@@ -452,6 +475,19 @@ def _prior_rows(robot, idx, x0, s_len, s_ang):
     return w
 
 
+def _column_equivalent(J):
+    """A square matrix with the same column inner products as ``J`` (shape (N, p)): its
+    QR factor ``R`` (``J = Q R``, ``Q^T Q = I``) where ``N > 4 p``, else ``J``.
+
+    Column norms, projections, least-squares coefficients and singular values, all that
+    :func:`identifiability` reads, are the same for ``R`` as for ``J``; the ordered
+    Gram-Schmidt then works on ``p`` rows instead of ``N`` (3 per measurement).
+    """
+    if J.shape[0] <= 4 * J.shape[1]:  # few rows: the factorisation would not pay
+        return J
+    return np.linalg.qr(J, mode="r")
+
+
 def _solve(nominal, start, data, candidates, held_given, method, loss, s_len, s_ang, max_iter,
            outlier_quantile):
     from scipy.optimize import least_squares
@@ -460,7 +496,9 @@ def _solve(nominal, start, data, candidates, held_given, method, loss, s_len, s_
     # nominal model, not of the values a registration or a fit moves it to: a measured point
     # registered a few mm off the last axis must not make joint 5's a and theta separable
     r0, J0 = residuals(nominal, data)
-    ident = identifiability(nominal, data, candidates, J=J0)
+    ident = identifiability(nominal, data, candidates, J=_column_equivalent(J0))
+    from ._validate import excitation_report  # data that cannot identify what poses could
+    data_warns, lost = excitation_report(nominal, data, candidates, ident)
     if not ident.identified:
         raise InputError(f"{data.source}: the data identify no parameter "
                          f"({len(data)} rows; {len(candidates)} candidates)")
@@ -474,19 +512,30 @@ def _solve(nominal, start, data, candidates, held_given, method, loss, s_len, s_
                          f"{len(idx)} identifiable parameters; a fit needs more equations than "
                          "parameters (measure more poses or --fix more)")
 
-    def model(xs):
+    def values(xs):
         x = x_start.copy()
         x[idx] = xs
-        return start.with_params(x)
+        return x
+
+    def model(xs):
+        return start.with_params(values(xs))
+
+    last = {}
+
+    def chain(xs):  # the inner loop evaluates the chain at new values, no new Robot; the
+        key = xs.tobytes()  # solver asks for the Jacobian where it asked for the residuals
+        if last.get("key") != key:
+            last["key"], last["chain"] = key, rebind(start, values(xs))
+        return last["chain"]
 
     def fun(xs):
-        r, _ = residuals(model(xs), data, jacobian=False)
+        r, _ = residuals(chain(xs), data, jacobian=False)
         if pw is not None:
             r = np.concatenate([r, pw * (xs - prior_center)])
         return r
 
     def jac(xs):
-        _, J = residuals(model(xs), data)
+        _, J = residuals(chain(xs), data)
         J = J[:, idx]
         if pw is not None:
             J = np.vstack([J, np.diag(pw)])
@@ -533,12 +582,23 @@ def _solve(nominal, start, data, candidates, held_given, method, loss, s_len, s_
     if not np.all(np.isfinite(xs)):
         raise ComputationError(f"{method}: the solution diverged (non-finite parameters); "
                                "try --loss huber or a better starting model")
+    if not success:  # what was tried, and where it stopped
+        rms0 = float(np.sqrt(np.mean(r0[:3 * len(data)] ** 2)))
+        rms1 = float(np.sqrt(np.mean(fun(xs)[:3 * len(data)] ** 2)))
+        raise ComputationError(f"{data.source}: {method} ({loss} loss) did not converge after {nfev} "
+                               f"evaluations ({message}); {len(idx)} parameters from {len(data)} rows, "
+                               f"weighted rms {rms0:.4g} at the nominal model, {rms1:.4g} at the stop; "
+                               "try " + ("--method lm, " if method != "lm" else "") + "--loss huber or a "
+                               "starting robot closer to the real one; nothing was written")
     calibrated = model(xs)
+    from ._validate import check_fit  # a local minimum far from the data is no calibration
+    check_fit(calibrated, data, method, nfev, nominal)
     r, J = residuals(calibrated, data)
     J = J[:, idx]
     dof = max(n_rows - len(idx), 1)
     sigma_ls = float(np.sqrt(np.sum(r ** 2) / dof))
-    sigma_rob = robust_sigma(r, data)
+    # a fit's residuals are smaller than the noise by sqrt((m - p) / m): undo that
+    sigma_rob = robust_sigma(r, data) * np.sqrt(n_rows / dof)
     outliers = flag_outliers(r, data, sigma_rob if loss != "linear" else min(sigma_rob, sigma_ls),
                              outlier_quantile) if n_rows > len(idx) + 3 else np.array([], dtype=int)
     if loss != "linear" and len(outliers):
@@ -556,16 +616,16 @@ def _solve(nominal, start, data, candidates, held_given, method, loss, s_len, s_
     se = np.sqrt(np.clip(np.diag(cov), 0, None))
     with np.errstate(invalid="ignore", divide="ignore"):
         corr = cov / np.outer(se, se)
-    warns = []
+    warns = list(data_warns)
     if ident.weak_directions:
         dirs = "; ".join(" + ".join(f"{v:+.2f} {k}" for k, v in d.items()) for d in ident.weak_directions[:3])
         warns.append(f"poorly conditioned (condition number {ident.condition_number:.3g}): weak directions {dirs}")
-    if not success:
-        warns.append(f"{method} did not converge: {message}")
+
     cost = 0.5 * float(np.sum(r ** 2))
     return {"x": xs, "cost": cost, "status": status, "message": message, "success": success,
             "nfev": nfev, "njev": njev, "robot": calibrated, "identified": ident.identified,
-            "unidentifiable": ident.unidentifiable, "std_errors": dict(zip(ident.identified, se)),
+            "unidentifiable": {n: (f"{lost[n]} ({why})" if n in lost else why)
+                           for n, why in ident.unidentifiable.items()}, "std_errors": dict(zip(ident.identified, se)),
             "covariance": cov, "correlation": corr, "rank": ident.rank, "cond": ident.condition_number,
             "singular_values": ident.singular_values, "sigma": sigma, "outliers": outliers,
             "warnings": warns, "weak": ident.weak_directions}

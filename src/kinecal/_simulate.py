@@ -90,3 +90,54 @@ def simulate_measurements(robot, q, rng=None, *, noise=0.0, angle_noise=0.0, ori
     meta = {"true_position": true_p, "outliers": bad, "noise": noise, "angle_noise": angle_noise}
     return Measurements(q, p, R, None, max(noise, 1e-6), max(angle_noise, 1e-6), None, source,
                         tuple(robot.joint_names), meta)
+
+
+def tracker_cell(rng=None, *, robot="ur10e", tracker_distance=2.0, base_error=(1e-2, np.radians(2.0)),
+                 tool_offset=0.12, tool_error=5e-3, parallel_error=np.radians(0.01),
+                 length_sigma=0.3e-3, angle_sigma=np.radians(0.03)):
+    """A simulated laser-tracker cell: the true robot and what the user knows of it.
+
+    The tracker stands ``tracker_distance`` from the robot base, turned about every axis; the
+    reflector sits ``tool_offset`` from the flange centre in a random direction. The user's
+    model is the nominal arm with the tracker frame known to ``base_error`` (m, rad) and the
+    reflector to ``tool_error`` (m). The true arm has joint-parameter errors of
+    ``length_sigma``/``angle_sigma`` and its nominally parallel axes off by about
+    ``parallel_error`` (Hayati's beta), as real arms are.
+
+    Returns
+    -------
+    given : Robot, the user's starting model
+    actual : Robot, the truth
+    """
+    from ._robotfile import load_robot
+    from ._transforms import matrix_from_rotvec
+    rng = np.random.default_rng(rng)
+    nominal = load_robot(robot) if isinstance(robot, str) else robot
+    joint_names = [n for n in nominal.param_names if not n.startswith(("base.", "tool."))]
+    # d of a link with parallel axes is not a separate degree of freedom (Hayati): leave it
+    keep = {f"d{i}" for i in nominal.parallel} | {f"beta{i}" for i in range(1, nominal.n_joints + 1)}
+    actual = random_robot(nominal, rng, length_sigma=length_sigma, angle_sigma=angle_sigma,
+                          names=[n for n in joint_names if n not in keep])
+    betas = {f"beta{i}": rng.choice([-1.0, 1.0]) * parallel_error * rng.uniform(0.5, 1.5)
+             for i in nominal.parallel}
+    if betas:
+        actual = actual.with_params(list(betas.values()), list(betas))
+    direction = rng.normal(size=3)
+    direction /= np.linalg.norm(direction)
+    B = np.eye(4)
+    B[:3, :3] = matrix_from_rotvec(rng.normal(size=3) * 0.8)
+    B[:3, 3] = tracker_distance * direction
+    T = np.eye(4)
+    u = rng.normal(size=3)
+    T[:3, 3] = tool_offset * u / np.linalg.norm(u)
+    actual = actual.with_frame("base", B).with_frame("tool", T)
+    Bg = B.copy()
+    e = rng.normal(size=3)
+    Bg[:3, :3] = matrix_from_rotvec(base_error[1] * e / np.linalg.norm(e)) @ B[:3, :3]
+    e = rng.normal(size=3)
+    Bg[:3, 3] += base_error[0] * e / np.linalg.norm(e)
+    Tg = T.copy()
+    e = rng.normal(size=3)
+    Tg[:3, 3] += tool_error * e / np.linalg.norm(e)
+    given = nominal.with_frame("base", Bg).with_frame("tool", Tg)
+    return given, actual
