@@ -115,6 +115,51 @@ def _split_unit(header):
     return h, None
 
 
+def _read_table(path, text):
+    """The header cells and the data rows ``(line, cells)`` of a CSV text, rectangular."""
+    reader = csv.reader(io.StringIO(text))
+    try:
+        header = next(reader)
+    except StopIteration:
+        raise InputError(f"{path}: the file is empty") from None
+    except csv.Error as exc:
+        raise InputError(f"{path}: line 1: not valid CSV ({exc})") from None
+    if not any(h.strip() for h in header):
+        raise InputError(f"{path}: line 1: the header row is empty")
+    if len(header) == 1:
+        for sep, what in ((";", "semicolons"), ("\t", "tabs"), ("|", "bars")):
+            if sep in header[0]:
+                raise InputError(f"{path}: line 1: one column only; the file looks separated by {what}, "
+                                 "kinecal reads comma-separated files")
+    if all(_looks_numeric(h) for h in header):
+        raise InputError(f"{path}: line 1: no header row (the first row is numbers); "
+                         "the first row must name the columns (q1 ... qn, x, y, z)")
+    width = len(header)
+    body = []
+    line = reader.line_num
+    try:
+        for row in reader:
+            line = reader.line_num
+            if not row or all(not c.strip() for c in row):
+                continue
+            if len(row) != width:
+                raise InputError(f"{path}: line {line}: {len(row)} cells, the header has {width}")
+            body.append((line, row))
+    except csv.Error as exc:
+        raise InputError(f"{path}: line {line + 1}: not valid CSV ({exc})") from None
+    if not body:
+        raise InputError(f"{path}: no data rows after the header")
+    return header, body
+
+
+def _looks_numeric(cell):
+    try:
+        float(cell)
+    except ValueError:
+        return False
+    return True
+
+
 def read_measurements(path, robot, *, length_unit="m", joint_unit="rad", columns=None,
                       text=None) -> Measurements:
     """Measurements from a CSV file (INTERFACE.md), validated.
@@ -130,63 +175,63 @@ def read_measurements(path, robot, *, length_unit="m", joint_unit="rad", columns
 
     A header cell may carry its unit, ``"X (mm)"`` or ``"Base (°)"``; the Universal Robots
     pendant's joint names (Base, Shoulder, Elbow, Wrist 1-3) map to the joints 1-6.
+
+    Bad input is an InputError naming the file, the line and the column (see
+    docs/reliability.md); doubtful values (outside the joint limits, units that look
+    wrong) give a :class:`~kinecal._validate.KinecalWarning`, also listed in
+    ``meta["warnings"]``.
     """
     from ._io import read_text
+    from ._validate import column_numbers, measurement_warnings, warn
     if length_unit not in LENGTH_UNITS:
         raise InputError(f"unknown length unit {length_unit!r} (m, mm or cm)")
     if joint_unit not in ("rad", "deg"):
         raise InputError(f"unknown joint unit {joint_unit!r} (rad or deg)")
     if text is None:
         text = read_text(path)
-    reader = csv.reader(io.StringIO(text))
-    try:
-        header = next(reader)
-    except StopIteration:
-        raise InputError(f"{path}: the file is empty") from None
-    except csv.Error as exc:
-        raise InputError(f"{path}: line 1: not valid CSV ({exc})") from None
-    if not any(h.strip() for h in header):
-        raise InputError(f"{path}: line 1: the header row is empty")
+    header, body = _read_table(path, text)
     names, units = [], []
     for h in header:
         nm, un = _split_unit(h)
         names.append(nm)
         units.append(un)
-    # canonical lookup keys: exact, then case-insensitive, then UR pendant names
-    lookup = {}
-    for i, nm in enumerate(names):
-        for key in {nm, nm.lower()}:
-            if key in lookup and lookup[key] != i and key == nm:
-                raise InputError(f"{path}: line 1: column {nm!r} appears twice")
-            lookup.setdefault(key, i)
     n = robot.n_joints
-    for urname, j in UR_PENDANT_JOINTS.items():
-        if urname in lookup and n == 6 and robot.joint_names[j - 1] not in lookup:
-            lookup[robot.joint_names[j - 1]] = lookup[urname]
+    aliases = {}
+    if n == 6:  # the UR pendant's joint names stand for q1..q6 where those are absent
+        lowered = {nm.lower() for nm in names}
+        for urname, j in UR_PENDANT_JOINTS.items():
+            if robot.joint_names[j - 1].lower() not in lowered:
+                aliases[robot.joint_names[j - 1]] = urname
     columns = dict(columns or {})
 
     def col(key, required=True):
-        target = columns.get(key, key)
-        for k in (target, str(target).lower()):
-            if k in lookup:
-                return lookup[k]
+        target = str(columns.get(key, key))
+        hits = [i for i, nm in enumerate(names) if nm.lower() == target.lower()]
+        if len(hits) > 1 and sum(names[i] == target for i in hits) == 1 and target in columns.values():
+            hits = [i for i in hits if names[i] == target]  # an explicit mapping is exact
+        if not hits and key in aliases:
+            hits = [i for i, nm in enumerate(names) if nm.lower() == aliases[key]]
+        if len(hits) > 1:
+            raise InputError(f"{path}: line 1: columns {', '.join(str(i + 1) for i in hits)} "
+                             f"({', '.join(repr(header[i].strip()) for i in hits)}) all give {target!r}")
+        if hits:
+            return hits[0]
         if required:
-            raise InputError(f"{path}: line 1: missing column {target!r}"
-                             f"{_suggest(str(target), names)}")
+            raise InputError(f"{path}: line 1: missing column {target!r}{_suggest(target, names)}")
         return None
 
+    present = [nm for nm in names if re.fullmatch(r"q\d+", nm)]
     jcols = []
     for jn in robot.joint_names:
         try:
             jcols.append(col(jn))
         except InputError:
-            present = [nm for nm in names if re.fullmatch(r"q\d+", nm)]
-            if present and jn not in lookup:
+            if present and jn not in names and jn not in columns and not _suggest(jn, names):
                 raise InputError(f"{path}: line 1: the robot {robot.name!r} has {n} joints "
                                  f"({', '.join(robot.joint_names)}) but the file has joint columns "
                                  f"{', '.join(present)}") from None
             raise
-    extra_q = [nm for nm in names if re.fullmatch(r"q\d+", nm) and int(nm[1:]) > n]
+    extra_q = [nm for nm in present if int(nm[1:]) > n]
     if extra_q and all(re.fullmatch(r"q\d+", jn) for jn in robot.joint_names):
         raise InputError(f"{path}: line 1: the robot {robot.name!r} has {n} joints but the file "
                          f"has joint columns up to {extra_q[-1]}")
@@ -198,6 +243,10 @@ def read_measurements(path, robot, *, length_unit="m", joint_unit="rad", columns
     has_rot_cols = rcols[0] is not None
     sp_col = col("sigma_p", required=False)
     sr_col = col("sigma_r", required=False)
+    used = [c for c in jcols + pcols + rcols + [sp_col, sr_col] if c is not None]
+    if len(set(used)) != len(used):
+        dup = next(c for c in used if used.count(c) > 1)
+        raise InputError(f"{path}: line 1: column {header[dup].strip()!r} is mapped to two quantities")
 
     def scale(i, kind):
         unit = units[i]
@@ -211,64 +260,46 @@ def read_measurements(path, robot, *, length_unit="m", joint_unit="rad", columns
             raise InputError(f"{path}: line 1: column {header[i]!r}: unknown angle unit {unit!r}")
         return ANGLE_UNITS[unit]
 
-    jscale = [scale(c, "joint" if robot.joint_types[k] is JointType.REVOLUTE else "length")
-              for k, c in enumerate(jcols)]
-    pscale = [scale(c, "length") for c in pcols]
-    rscale = [scale(c, "rotation") for c in rcols] if has_rot_cols else []
-    width = len(header)
-    Q, P, Rv, HR, SP, SR, ROWS = [], [], [], [], [], [], []
+    lines = np.array([ln for ln, _ in body])
 
-    def num(cell, line, i):
-        s = cell.strip()
-        try:
-            v = float(s)
-        except ValueError:
-            raise InputError(f"{path}: line {line}: column {header[i].strip()!r}: "
-                             f"{cell!r} is not a number") from None
-        if not math.isfinite(v):
-            raise InputError(f"{path}: line {line}: column {header[i].strip()!r}: {cell.strip()} is not finite")
-        return v
+    def values(c, kind, mask=None):
+        cells = [row[c] for _, row in body]
+        ln = lines
+        if mask is not None:
+            cells = [cell for cell, m in zip(cells, mask) if m]
+            ln = lines[mask]
+        return column_numbers(cells, path, header[c].strip(), ln) * scale(c, kind)
 
-    line = 1
-    try:
-        for line_no, row in enumerate(reader, start=2):
-            line = line_no
-            if not row or all(not c.strip() for c in row):
-                continue
-            if len(row) != width:
-                raise InputError(f"{path}: line {line}: {len(row)} cells, the header has {width}")
-            Q.append([num(row[c], line, c) * s for c, s in zip(jcols, jscale)])
-            P.append([num(row[c], line, c) * s for c, s in zip(pcols, pscale)])
-            if has_rot_cols:
-                cells = [row[c].strip() for c in rcols]
-                if all(not c for c in cells):
-                    Rv.append([0.0, 0.0, 0.0])
-                    HR.append(False)
-                else:
-                    Rv.append([num(row[c], line, c) * s for c, s in zip(rcols, rscale)])
-                    HR.append(True)
-            if sp_col is not None:
-                v = num(row[sp_col], line, sp_col) * scale(sp_col, "length")
-                if v <= 0:
-                    raise InputError(f"{path}: line {line}: sigma_p must be positive")
-                SP.append(v)
-            if sr_col is not None:
-                v = num(row[sr_col], line, sr_col) * scale(sr_col, "rotation")
-                if v <= 0:
-                    raise InputError(f"{path}: line {line}: sigma_r must be positive")
-                SR.append(v)
-            ROWS.append(line - 1)
-    except csv.Error as exc:
-        raise InputError(f"{path}: line {line}: not valid CSV ({exc})") from None
-    if not Q:
-        raise InputError(f"{path}: no data rows after the header")
-    M = len(Q)
-    rot = matrix_from_rotvec(np.array(Rv)) if has_rot_cols else None
-    meta = {"length_unit": length_unit, "joint_unit": joint_unit}
-    return Measurements(np.array(Q), np.array(P), rot,
-                        np.array(HR, dtype=bool) if has_rot_cols else None,
-                        np.array(SP) if SP else None, np.array(SR) if SR else None,
-                        np.array(ROWS), str(path), tuple(robot.joint_names), meta)
+    jkinds = ["joint" if robot.joint_types[k] is JointType.REVOLUTE else "length" for k in range(n)]
+    Q = np.column_stack([values(c, kind) for c, kind in zip(jcols, jkinds)])
+    P = np.column_stack([values(c, "length") for c in pcols])
+    M = len(body)
+    rot = has = None
+    if has_rot_cols:
+        filled = np.array([[bool(row[c].strip()) for c in rcols] for _, row in body]).reshape(M, 3)
+        partial = np.flatnonzero(filled.any(axis=1) & ~filled.all(axis=1))
+        if len(partial):
+            raise InputError(f"{path}: line {lines[partial[0]]}: rx, ry and rz must be given together "
+                             "(all three, or none for a position-only row)")
+        has = filled.all(axis=1)
+        Rv = np.zeros((M, 3))
+        if has.any():
+            Rv[has] = np.column_stack([values(c, "rotation", has) for c in rcols])
+        rot = matrix_from_rotvec(Rv)
+    sig = {}
+    for key, c, kind in (("sigma_p", sp_col, "length"), ("sigma_r", sr_col, "rotation")):
+        if c is not None:
+            v = values(c, kind)
+            bad = np.flatnonzero(~(v > 0))
+            if len(bad):
+                raise InputError(f"{path}: line {lines[bad[0]]}: column {header[c].strip()!r}: "
+                                 f"{key} must be positive")
+            sig[key] = v
+    meta = {"length_unit": length_unit, "joint_unit": joint_unit, "warnings": []}
+    for w in measurement_warnings(path, robot, Q, P, lines, length_unit=length_unit, joint_unit=joint_unit):
+        warn(w, meta["warnings"])
+    return Measurements(Q, P, rot, has, sig.get("sigma_p"), sig.get("sigma_r"), lines - 1, str(path),
+                        tuple(robot.joint_names), meta)
 
 
 def write_measurements(path, data: Measurements, joint_names=None, extra=None) -> None:

@@ -1,57 +1,106 @@
-"""Reading and writing files safely: text checks, atomic replacement."""
+"""Reading and writing files safely: text checks, atomic replacement, inputs never written.
+
+Every file kinecal reads goes through :func:`read_text` (or :func:`read_bytes`); every file it
+writes through :func:`write_atomic`. Within :func:`protect_inputs` (one command-line run)
+a file that was read is never written over.
+"""
 
 from __future__ import annotations
 
+import contextlib
 import os
 import tempfile
 from pathlib import Path
 
 from ._errors import InputError
 
+_inputs = None  # within protect_inputs: the real paths of the files read so far
+
+
+def _real(path) -> str:
+    return os.path.realpath(os.fspath(path))
+
+
+@contextlib.contextmanager
+def protect_inputs():
+    """Within this block, :func:`write_atomic` refuses to write over a file that was read."""
+    global _inputs
+    saved, _inputs = _inputs, set()
+    try:
+        yield
+    finally:
+        _inputs = saved
+
+
+def note_input(path) -> None:
+    """Record ``path`` as an input of this run (done by :func:`read_bytes`)."""
+    if _inputs is not None:
+        _inputs.add(_real(path))
+
+
+def read_bytes(path) -> bytes:
+    """The bytes of a file; InputError if missing, a directory or unreadable."""
+    from ._validate import check_readable
+    check_readable(path)
+    try:
+        data = Path(path).read_bytes()
+    except PermissionError:
+        raise InputError(f"{path}: permission denied") from None
+    except OSError as exc:
+        raise InputError(f"{path}: cannot be read ({exc.strerror or exc})") from None
+    note_input(path)
+    return data
+
 
 def read_text(path) -> str:
-    """The text of a file; InputError if missing, a directory, empty or not text."""
-    p = Path(path)
-    if not p.exists():
-        raise InputError(f"{path}: no such file")
-    if p.is_dir():
-        raise InputError(f"{path}: is a directory, not a file")
-    data = p.read_bytes()
-    if not data.strip():
-        raise InputError(f"{path}: the file is empty")
-    if b"\x00" in data[:65536]:
-        raise InputError(f"{path}: not a text file")
-    try:
-        text = data.decode("utf-8-sig")
-    except UnicodeDecodeError:
-        try:
-            text = data.decode("latin-1")
-        except UnicodeDecodeError:  # pragma: no cover - latin-1 decodes any byte
-            raise InputError(f"{path}: not a text file") from None
-    return text
+    """The text of a file; InputError if missing, a directory, empty, not UTF-8 or not text."""
+    from ._validate import text_from_bytes
+    return text_from_bytes(path, read_bytes(path))
 
 
 def write_atomic(path, content, mode="w") -> None:
     """Write ``content`` to a temporary file beside ``path`` and rename it over ``path``.
 
     An interrupted or failed write leaves no partial file and an earlier ``path`` intact.
+    ``mode`` is ``"w"`` (text, UTF-8) or ``"wb"`` (bytes).
     """
     p = Path(path)
     directory = p.parent if str(p.parent) else Path(".")
-    if not directory.exists():
+    if not directory.is_dir():
         raise InputError(f"{path}: folder {directory} does not exist")
-    fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".tmp", dir=directory)
+    if p.is_dir():
+        raise InputError(f"{path}: is a directory; give a file name")
+    if _inputs is not None and _real(p) in _inputs:
+        raise InputError(f"{path}: is an input of this run; kinecal never writes over its input "
+                         "(give another output file)")
     try:
-        with os.fdopen(fd, mode) as fh:
+        fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".tmp", dir=directory)
+    except PermissionError:
+        raise InputError(f"{path}: permission denied (cannot write in {directory})") from None
+    try:
+        with os.fdopen(fd, mode, **({"encoding": "utf-8"} if "b" not in mode else {})) as fh:
             fh.write(content)
             fh.flush()
             os.fsync(fh.fileno())
+        if p.exists():  # keep the earlier file's permissions
+            try:
+                os.chmod(tmp, p.stat().st_mode & 0o7777)
+            except OSError:
+                pass
+        else:
+            umask = os.umask(0)
+            os.umask(umask)
+            os.chmod(tmp, 0o666 & ~umask)
         os.replace(tmp, p)
-    except BaseException:
-        try:
+    except BaseException as exc:
+        with contextlib.suppress(FileNotFoundError):
             os.unlink(tmp)
-        except FileNotFoundError:
-            pass
+        if isinstance(exc, PermissionError):
+            raise InputError(f"{path}: permission denied") from None
+        if isinstance(exc, OSError):
+            from ._errors import ComputationError
+            raise ComputationError(f"{path}: cannot be written ({exc.strerror or exc}); "
+                                   "an earlier file there is left as it was") from None
         raise
 
 

@@ -62,6 +62,17 @@ def _limits(value, where):
     return [lo, hi]
 
 
+def _joint_name(value, earlier, where):
+    name = str(value).strip()
+    if not name or isinstance(value, (dict, list)):
+        raise InputError(f"{where}.name: expected a joint name, got {value!r}")
+    if name in earlier:
+        raise InputError(f"{where}.name: joint name {name!r} is used twice")
+    if name.lower() in ("x", "y", "z", "rx", "ry", "rz", "sigma_p", "sigma_r"):
+        raise InputError(f"{where}.name: {name!r} is a measurement column, not a joint name")
+    return name
+
+
 def robot_from_dict(data, source="robot file") -> Robot:
     """A robot from the parsed YAML mapping of INTERFACE.md."""
     _check_keys(data, TOP_KEYS, source)
@@ -98,7 +109,7 @@ def robot_from_dict(data, source="robot file") -> Robot:
         except ValueError:
             raise InputError(f"{where}.type: unknown joint type {t!r} (revolute or prismatic)") from None
         limits.append(_limits(j.get("limits"), f"{where}.limits"))
-        jnames.append(str(j.get("name", f"q{i}")))
+        jnames.append(_joint_name(j.get("name", f"q{i}"), jnames, where))
     return dh_robot(rows, conv, name=name, joint_types=types, limits=limits, base=base, tool=tool,
                     joint_names=jnames, meta=meta)
 
@@ -110,7 +121,7 @@ def _chain_from_dict(data, joints, base, tool, name, meta, source):
         _check_keys(j, CHAIN_JOINT_KEYS, where)
         if "name" not in j:
             raise InputError(f"{where}: missing key 'name'")
-        jnames.append(str(j["name"]))
+        jnames.append(_joint_name(j["name"], jnames, where))
         try:
             types.append(JointType(j.get("type", "revolute")))
         except ValueError:
@@ -220,18 +231,53 @@ def save_robot(robot: Robot, path, calibration=None) -> None:
     write_atomic(path, dumps_robot(robot, calibration))
 
 
+class _UniqueKeyLoader(yaml.SafeLoader):
+    """A safe loader that refuses a key given twice in one mapping (PyYAML keeps the last)."""
+
+
+def _construct_mapping(loader, node, deep=False):
+    seen = {}
+    for key_node, _ in node.value:
+        key = loader.construct_object(key_node, deep=deep)
+        try:
+            hash(key)
+        except TypeError:
+            raise yaml.constructor.ConstructorError(None, None, "a mapping key is not a plain value",
+                                                    key_node.start_mark) from None
+        if key in seen:
+            raise yaml.constructor.ConstructorError(None, None, f"key {key!r} is given twice",
+                                                    key_node.start_mark)
+        seen[key] = True
+    return yaml.SafeLoader.construct_mapping(loader, node, deep=deep)
+
+
+_UniqueKeyLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_mapping)
+
+
+def parse_yaml(path, text):
+    """The YAML document of ``text``; InputError naming the file and line when it is not one."""
+    try:
+        return yaml.load(text, Loader=_UniqueKeyLoader)  # a SafeLoader: no arbitrary objects
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None) or getattr(exc, "context_mark", None)
+        where = f" line {mark.line + 1}:" if mark is not None else ""
+        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+        raise InputError(f"{path}:{where} not valid YAML ({problem})") from None
+    except RecursionError:
+        raise InputError(f"{path}: not valid YAML (nested too deeply)") from None
+
+
 def load_robot_file(path) -> Robot:
     from ._io import read_text
+    from ._validate import robot_warnings, warn
     text = read_text(path)
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f" line {mark.line + 1}" if mark is not None else ""
-        raise InputError(f"{path}:{where} not valid YAML ({getattr(exc, 'problem', exc)})") from None
+    data = parse_yaml(path, text)
     if not isinstance(data, dict):
         raise InputError(f"{path}: not a robot file (expected a YAML mapping with 'joints')")
-    return robot_from_dict(data, source=str(path))
+    robot = robot_from_dict(data, source=str(path))
+    for w in robot_warnings(robot, str(path)):
+        warn(w)
+    return robot
 
 
 def load_robot(path_or_name, *, tip=None, root=None) -> Robot:

@@ -1,0 +1,311 @@
+"""Run every bad-input and fault case of docs/reliability.md through the command line.
+
+    .venv/bin/python scripts/reliability_table.py            # print the markdown table
+    .venv/bin/python scripts/reliability_table.py --write    # and put it into docs/reliability.md
+    .venv/bin/python scripts/reliability_table.py --check    # exit 1 if a case answers otherwise
+
+Each case writes its files into a fresh folder, runs ``kinecal._cli.main(argv)`` in-process
+there, and records the exit status, what kinecal printed on stderr, whether the inputs are
+byte for byte as they were and whether an earlier output file is intact (or none written).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import hashlib
+import io
+import os
+import sys
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+DOC = ROOT / "docs" / "reliability.md"
+BEGIN, END = "<!-- reliability-table:begin -->", "<!-- reliability-table:end -->"
+SEED = 20261214
+OLD_OUT = b"# an earlier result that a failed run must leave as it was\n"
+
+
+@dataclass
+class Case:
+    group: str
+    what: str
+    argv: list
+    files: dict = field(default_factory=dict)   # name -> bytes
+    expect: int = 2
+    out: str | None = "out.yaml"                 # an earlier output that must survive a failure
+    warn: bool = False                           # a `warning:` line is expected
+
+
+def _good_data():
+    import kinecal
+    from kinecal._data import write_measurements
+    robot = kinecal.load_robot("ur5")
+    true = kinecal.random_robot(robot, SEED, base_length_sigma=5e-3, base_angle_sigma=5e-3)
+    q = kinecal.random_configurations(robot, 40, SEED + 1)
+    data = kinecal.simulate_measurements(true, q, SEED + 2, noise=2e-5)
+    with tempfile.TemporaryDirectory() as d:
+        write_measurements(Path(d) / "m.csv", data)
+        text = (Path(d) / "m.csv").read_text()
+    return robot, q, data, text
+
+
+def _simulated(robot, q):
+    import kinecal
+    from kinecal._data import write_measurements
+    true = kinecal.random_robot(robot, SEED, base_length_sigma=5e-3, base_angle_sigma=5e-3)
+    with tempfile.TemporaryDirectory() as d:
+        write_measurements(Path(d) / "s.csv", kinecal.simulate_measurements(true, q, SEED + 3, noise=2e-5))
+        return (Path(d) / "s.csv").read_bytes()
+
+
+def _csv(header, rows):
+    return (",".join(header) + "\n" + "\n".join(",".join(map(str, r)) for r in rows) + "\n").encode()
+
+
+def cases() -> list:
+    import kinecal
+    robot, q, data, good = _good_data()
+    lines = good.splitlines()
+    header = lines[0].split(",")
+    body = [ln.split(",") for ln in lines[1:]]
+    robot_yaml = kinecal.dumps_robot(robot)
+
+    def mutate(row, col, value):
+        b = [list(r) for r in body]
+        b[row][header.index(col) if isinstance(col, str) else col] = value
+        return _csv(header, b)
+
+    def cal(data_file="data.csv", robot_arg="ur5", *extra):
+        return ["calibrate", data_file, "--robot", robot_arg, "--out", "out.yaml", *extra]
+
+    good_b = good.encode()
+    rng = np.random.default_rng(SEED)
+    C = []
+    # -- files that are not a measurement table
+    C += [
+        Case("file", "no such file", cal("missing.csv")),
+        Case("file", "a directory", cal("adir"), {"adir/keep": b"x"}),
+        Case("file", "empty file", cal(), {"data.csv": b""}),
+        Case("file", "only blank lines", cal(), {"data.csv": b"\n \n\t\n"}),
+        Case("file", "binary (random bytes)", cal(), {"data.csv": rng.bytes(512)}),
+        Case("file", "UTF-16 text", cal(), {"data.csv": good[:2000].encode("utf-16")}),
+        Case("file", "Latin-1, not UTF-8", cal(), {"data.csv": good_b.replace(b"x,y,z", b"x,y,z,T \xb0C", 1)}),
+        Case("file", "a control character", cal(), {"data.csv": good_b[:300] + b"\x01" + good_b[300:]}),
+        Case("file", "header only", cal(), {"data.csv": lines[0].encode() + b"\n"}),
+        Case("file", "no header row", cal(), {"data.csv": "\n".join(lines[1:]).encode()}),
+        Case("file", "semicolon-separated", cal(), {"data.csv": good_b.replace(b",", b";")}),
+    ]
+    # -- cells and columns
+    C += [
+        Case("cells", "NaN in a cell", cal(), {"data.csv": mutate(4, "y", "nan")}),
+        Case("cells", "infinity in a cell", cal(), {"data.csv": mutate(4, "q2", "-inf")}),
+        Case("cells", "1e999 (overflows)", cal(), {"data.csv": mutate(4, "x", "1e999")}),
+        Case("cells", "a word in a cell", cal(), {"data.csv": mutate(7, "q3", "n/a")}),
+        Case("cells", "an empty cell", cal(), {"data.csv": mutate(7, "z", "")}),
+        Case("cells", "decimal comma (quoted)", cal(), {"data.csv": mutate(2, "x", '"0,25"')}),
+        Case("cells", "a short row", cal(), {"data.csv": good_b.replace(lines[3].encode(),
+                                                                        lines[3].rsplit(",", 1)[0].encode())}),
+        Case("cells", "a long row", cal(), {"data.csv": good_b.replace(lines[3].encode(),
+                                                                       lines[3].encode() + b",1.0")}),
+        Case("columns", "a column twice", cal(), {"data.csv": _csv(header + ["x"], [r + [r[6]] for r in body])}),
+        Case("columns", "X and x", cal(), {"data.csv": _csv(header + ["X"], [r + [r[6]] for r in body])}),
+        Case("columns", "missing column z", cal(), {"data.csv": _csv(header[:-1], [r[:-1] for r in body])}),
+        Case("columns", "misspelled column", cal(), {"data.csv": good_b.replace(b"q1,", b"g1,", 1)}),
+        Case("columns", "5 joint columns for a 6-joint robot",
+             cal(), {"data.csv": _csv(header[:5] + header[6:], [r[:5] + r[6:] for r in body])}),
+        Case("columns", "7 joint columns for a 6-joint robot",
+             cal(), {"data.csv": _csv(["q7"] + header, [["0.1"] + r for r in body])}),
+        Case("columns", "rx, ry without rz",
+             cal(), {"data.csv": _csv(header + ["rx", "ry"], [r + ["0", "0"] for r in body])}),
+        Case("columns", "rx, ry, rz partly empty in a row",
+             cal(), {"data.csv": _csv(header + ["rx", "ry", "rz"],
+                                      [r + (["0.1", "", "0.2"] if i == 5 else ["", "", ""]) for i, r in enumerate(body)])}),
+    ]
+    # -- values that are possible but doubtful (warnings, the run goes on)
+    deg = [[f"{float(v) * 57.29577951308232!r}" if k < 6 else v for k, v in enumerate(r)] for r in body]
+    mm = [[f"{float(v) * 1000!r}" if 6 <= k < 9 else v for k, v in enumerate(r)] for r in body]
+    qw = q.copy()
+    qw[3, 2] = 3.3  # the elbow beyond its limits +-pi in one row, measured there
+    wide = _simulated(robot, qw)
+    C += [
+        Case("values", "joint outside its limits", cal(), {"data.csv": wide}, 0, warn=True),
+        Case("values", "degrees read as radians", cal(), {"data.csv": _csv(header, deg)}, 1, warn=True),
+        Case("values", "millimetres read as metres", cal(), {"data.csv": _csv(header, mm)}, 1, warn=True),
+        Case("values", "metres read as millimetres", cal("data.csv", "ur5", "--length-unit", "mm"),
+             {"data.csv": good_b}, 1, warn=True),
+    ]
+    # -- robot files
+    def ry(old, new, count=1):
+        assert old in robot_yaml, old
+        return robot_yaml.replace(old, new, count).encode()
+
+    def rcal(name="robot.yaml"):
+        return cal("data.csv", name)
+
+    rf = {"data.csv": good_b}
+    C += [
+        Case("robot file", "misspelled top-level key", rcal(), {**rf, "robot.yaml": ry("joints:", "jionts:")}),
+        Case("robot file", "misspelled joint key", rcal(), {**rf, "robot.yaml": ry("alpha:", "alpah:")}),
+        Case("robot file", "a key given twice", rcal(), {**rf, "robot.yaml": ry("- theta: 0.0\n  d: 0.089159", "- theta: 0.0\n  d: 0.0\n  d: 0.089159")}),
+        Case("robot file", "not YAML", rcal(), {**rf, "robot.yaml": b"joints: [ {theta: 0\nname: x\n"}),
+        Case("robot file", "a list, not a mapping", rcal(), {**rf, "robot.yaml": b"- 1\n- 2\n"}),
+        Case("robot file", "a word for a number", rcal(), {**rf, "robot.yaml": ry("\n  a: 0.0", "\n  a: zero")}),
+        Case("robot file", ".nan for a number", rcal(), {**rf, "robot.yaml": ry("\n  a: 0.0", "\n  a: .nan")}),
+        Case("robot file", "a required key missing", rcal(), {**rf, "robot.yaml": ry("  d: 0.089159\n", "")}),
+        Case("robot file", "limits reversed", rcal(), {**rf, "robot.yaml": ry("limits: [-3.141592653589793", "limits: [9.0")}),
+        Case("robot file", "limits in degrees", rcal(), {**rf, "robot.yaml": ry(
+            "limits: [-6.283185307179586, 6.283185307179586]", "limits: [-360, 360]")}, 0, warn=True),
+        Case("robot file", "unknown convention", rcal(), {**rf, "robot.yaml": ry("convention: standard", "convention: craig")}),
+        Case("robot file", "unknown joint type", rcal(), {**rf, "robot.yaml": ry("- theta: 0.0\n", "- type: rotary\n  theta: 0.0\n")}),
+        Case("robot file", "a joint name twice", rcal(), {**rf, "robot.yaml": ry("- theta: 0.0\n", "- name: q1\n  theta: 0.0\n", 2)}),
+        Case("robot file", "no joints", rcal(), {**rf, "robot.yaml": b"name: r\njoints: []\n"}),
+        Case("robot file", "binary", rcal(), {**rf, "robot.yaml": rng.bytes(300)}),
+        Case("robot file", "unknown built-in name", cal("data.csv", "ur55")),
+        Case("robot file", "URDF that is not XML", cal("data.csv", "arm.urdf", "--tip", "tool0"),
+             {**rf, "arm.urdf": b"<robot name='x'><link name='a'>"}),
+    ]
+    # -- data that cannot identify the model
+    few = _csv(header, body[:2])
+    same = _csv(header, [body[0]] * 30)
+    still = [list(r) for r in body]
+    for r in still:
+        r[2] = "0.5"
+    qs = q.copy()
+    qs[:, 2] = 0.5
+    still_b = _simulated(robot, qs)
+    bad_start = ry("a: -0.425", "a: 0.425")
+    C += [
+        Case("identification", "2 rows", cal(), {"data.csv": few}),
+        Case("identification", "30 rows of one pose", cal(), {"data.csv": same}),
+        Case("identification", "a joint that never moves", cal(), {"data.csv": still_b}, 0, warn=True),
+        Case("identification", "data of another robot (a UR5's, fitted as a Puma 560)",
+             cal("data.csv", "puma560"), rf, 1),
+        Case("identification", "a2 of the wrong sign (LM finds the equivalent model)", rcal(),
+             {**rf, "robot.yaml": bad_start}, 0),
+        Case("identification", "a wrong starting model (Gauss-Newton: no convergence)",
+             rcal() + ["--method", "gauss-newton"], {**rf, "robot.yaml": bad_start}, 1),
+        Case("identification", "unknown parameter in --fix", cal("data.csv", "ur5", "--fix", "alpha9"), rf),
+    ]
+    # -- output
+    C += [
+        Case("output", "--out in a folder that does not exist",
+             ["calibrate", "data.csv", "--robot", "ur5", "--out", "nowhere/out.yaml"], rf, out=None),
+        Case("output", "--out is a directory", ["calibrate", "data.csv", "--robot", "ur5", "--out", "adir"],
+             {**rf, "adir/keep": b"x"}, out=None),
+        Case("output", "--out is the input robot file",
+             ["calibrate", "data.csv", "--robot", "robot.yaml", "--out", "robot.yaml"],
+             {**rf, "robot.yaml": robot_yaml.encode()}, out=None),
+        Case("output", "--out is the data file",
+             ["calibrate", "data.csv", "--robot", "ur5", "--out", "data.csv"], rf, out=None),
+        Case("output", "a good run replaces the earlier file", cal(), rf, 0),
+    ]
+    # -- other commands
+    C += [
+        Case("evaluate", "evaluate: NaN in a cell", ["evaluate", "ur5", "data.csv"],
+             {"data.csv": mutate(4, "y", "nan")}, out=None),
+        Case("evaluate", "evaluate: robot file not YAML", ["evaluate", "robot.yaml", "data.csv"],
+             {**rf, "robot.yaml": b"joints: [\n"}, out=None),
+        Case("usage", "unknown option", cal() + ["--frobnicate"], rf),
+        Case("usage", "unknown command", ["calibrat", "data.csv"], out=None),
+    ]
+    return C
+
+
+def _digest(folder, names):
+    out = {}
+    for n in names:
+        p = folder / n
+        out[n] = hashlib.sha256(p.read_bytes()).hexdigest() if p.is_file() else None
+    return out
+
+
+def run_case(case: Case) -> dict:
+    """Run one case in a fresh folder; what kinecal answered and what it did to the files."""
+    from kinecal._cli import main
+    with tempfile.TemporaryDirectory() as d:
+        folder = Path(d)
+        for name, content in case.files.items():
+            (folder / name).parent.mkdir(parents=True, exist_ok=True)
+            (folder / name).write_bytes(content)
+        if case.out:
+            (folder / case.out).write_bytes(OLD_OUT)
+        before = _digest(folder, case.files)
+        err, out = io.StringIO(), io.StringIO()
+        cwd = os.getcwd()
+        os.chdir(folder)
+        try:
+            with contextlib.redirect_stderr(err), contextlib.redirect_stdout(out):
+                status = main(list(case.argv))
+        finally:
+            os.chdir(cwd)
+        after = _digest(folder, case.files)
+        leftovers = [p.name for p in folder.rglob(".*.tmp")]
+        old = (folder / case.out).read_bytes() if case.out and (folder / case.out).exists() else None
+    lines = [ln for ln in err.getvalue().splitlines() if ln.strip()]
+    return {"status": status, "stderr": lines, "inputs_unchanged": before == after,
+            "leftovers": leftovers, "out": ("unchanged" if old == OLD_OUT else "written" if old else "none")
+            if case.out else ""}
+
+
+def problems(case: Case, got: dict) -> list:
+    """What in an answer breaks docs/reliability.md's promises."""
+    p = []
+    if got["status"] != case.expect:
+        p.append(f"exit {got['status']}, expected {case.expect}")
+    errors = [ln for ln in got["stderr"] if ln.startswith("error:")]
+    others = [ln for ln in got["stderr"] if not ln.startswith(("error:", "warning:"))]
+    if got["status"] != 0 and len(errors) != 1:
+        p.append(f"{len(errors)} error lines")
+    if got["status"] == 0 and errors:
+        p.append("an error line on success")
+    if others:
+        p.append(f"other stderr lines: {others[:2]}")
+    if case.warn and not any(ln.startswith("warning:") for ln in got["stderr"]):
+        p.append("no warning")
+    if not got["inputs_unchanged"]:
+        p.append("an input file changed")
+    if got["leftovers"]:
+        p.append(f"temporary files left: {got['leftovers']}")
+    if case.out and got["status"] != 0 and got["out"] != "unchanged":
+        p.append("the earlier output was not kept")
+    return p
+
+
+def _cell(text):
+    return text.replace("|", "\\|").replace("\n", " ")
+
+
+def table(results) -> str:
+    rows = ["| # | input or fault | command | exit | kinecal answers (stderr) | inputs | earlier out.yaml |",
+            "|---|---|---|---|---|---|---|"]
+    for i, (case, got) in enumerate(results, start=1):
+        msg = "<br>".join(_cell(ln) for ln in got["stderr"][-3:]) or "(nothing)"
+        cmd = "kinecal " + " ".join(case.argv)
+        rows.append(f"| {i} | {case.group}: {_cell(case.what)} | `{_cell(cmd)}` | {got['status']} | {msg} | "
+                    f"{'unchanged' if got['inputs_unchanged'] else '**changed**'} | {got['out'] or '-'} |")
+    return "\n".join(rows)
+
+
+def main(argv=None) -> int:
+    import warnings
+    argv = sys.argv[1:] if argv is None else argv
+    warnings.simplefilter("ignore")
+    results = [(c, run_case(c)) for c in cases()]
+    text = table(results)
+    print(text)
+    bad = [(c, problems(c, g)) for c, g in results if problems(c, g)]
+    for c, p in bad:
+        print(f"PROBLEM: {c.group}: {c.what}: {'; '.join(p)}", file=sys.stderr)
+    if "--write" in argv:
+        doc = DOC.read_text()
+        start, stop = doc.index(BEGIN) + len(BEGIN), doc.index(END)
+        DOC.write_text(doc[:start] + "\n" + text + "\n" + doc[stop:])
+    return 1 if (bad and "--check" in argv) else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,314 @@
+"""Checks of what kinecal reads, in one place, and the warnings they give.
+
+Errors are :class:`InputError` (exit status 2) with one line naming the file, the line,
+column or key, and what is wrong. Doubtful but possible input (joint values outside the
+limits, units that look wrong, data that cannot identify every parameter) gives a
+:class:`KinecalWarning`: issued with :func:`warnings.warn` for library users, recorded as a
+string in ``Measurements.meta["warnings"]`` (or ``CalibrationResult.warnings``), and
+printed by the command line as one ``warning: ...`` line each (:func:`cli_session`).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import math
+import os
+import re
+import sys
+import warnings as _warnings
+
+import numpy as np
+
+from ._errors import InputError
+
+MAX_POSITION_M = 20.0        # a measured point further than this from the origin: mm read as m?
+MAX_REVOLUTE_RAD = 3.0 * math.pi   # 2 pi * 1.5: a revolute joint value beyond it: degrees?
+MAX_PRISMATIC_M = 20.0       # a prismatic joint value beyond it: mm read as m?
+MAX_LINK_M = 20.0            # a DH length beyond it in a robot file: mm?
+LIMIT_TOL = 1e-9             # joint values this far outside a limit are still inside
+CONSTANT_JOINT = 1e-9        # a joint whose readings span less than this never moved
+REFERENCE_POSES = 60         # random poses that show which parameters are identifiable at all
+REFERENCE_SEED = 0           # their seed (recorded, fixed)
+BAD_FIT_FRACTION = 0.05      # a fit whose median error exceeds this fraction of the robot's size failed
+SIZE_CHANGE = 0.25           # ... and so did one that changed the robot's size by this fraction
+
+_CONTROL = re.compile(r"[\x00-\x08\x0e-\x1f\x7f]")
+
+
+class KinecalWarning(UserWarning):
+    """Input or a result that is possible but doubtful: the message says what and where."""
+
+
+def warn(message: str, sink=None) -> None:
+    """Issue ``message`` as a :class:`KinecalWarning` and append it to the list ``sink``."""
+    if sink is not None:
+        sink.append(message)
+    _warnings.warn(message, KinecalWarning, stacklevel=3)
+
+
+# -- text --------------------------------------------------------------------------------------
+def text_from_bytes(path, data: bytes) -> str:
+    """The text of a file's bytes: UTF-8 (a BOM allowed), else an InputError naming the line."""
+    if not data.strip():
+        raise InputError(f"{path}: the file is empty")
+    if data.startswith((b"\xff\xfe", b"\xfe\xff")):
+        raise InputError(f"{path}: the file is UTF-16 text; save it as UTF-8")
+    if b"\x00" in data:
+        line = data[:data.index(b"\x00")].count(b"\n") + 1
+        raise InputError(f"{path}: line {line}: not a text file (a NUL byte)")
+    try:
+        text = data.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        line = data[:exc.start].count(b"\n") + 1
+        raise InputError(f"{path}: line {line}: not UTF-8 text (byte 0x{data[exc.start]:02x}); "
+                         "save the file as UTF-8") from None
+    m = _CONTROL.search(text)
+    if m:
+        line = text[:m.start()].count("\n") + 1
+        raise InputError(f"{path}: line {line}: not a text file (control character "
+                         f"0x{ord(m.group()):02x})")
+    return text
+
+
+def check_readable(path) -> None:
+    """InputError unless ``path`` is an existing regular file."""
+    if not os.path.exists(path):
+        raise InputError(f"{path}: no such file")
+    if os.path.isdir(path):
+        raise InputError(f"{path}: is a directory, not a file")
+    if not os.path.isfile(path):
+        raise InputError(f"{path}: not a regular file")
+
+
+# -- numbers in a CSV --------------------------------------------------------------------------
+_NUMBER = re.compile(r"^\s*[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?\s*$")
+_NONFINITE = re.compile(r"^\s*[+-]?(nan|inf|infinity)\s*$", re.IGNORECASE)
+
+
+def column_numbers(cells, path, column, lines) -> np.ndarray:
+    """A CSV column's cells as finite floats.
+
+    Parameters
+    ----------
+    cells : sequence of str, length M
+    path, column : named in the message
+    lines : sequence of int, length M, the file line of each cell
+
+    Returns
+    -------
+    array, shape (M,)
+    """
+    try:
+        values = np.array([float(c) for c in cells])
+        ok = bool(np.all(np.isfinite(values))) and not any("_" in c for c in cells)
+    except ValueError:
+        ok = False
+    if ok:
+        return values
+    for cell, line in zip(cells, lines):
+        if _NONFINITE.match(cell):
+            raise InputError(f"{path}: line {line}: column {column!r}: {cell.strip()} is not finite")
+        if not _NUMBER.match(cell):
+            what = "is empty" if not cell.strip() else f"{cell.strip()!r} is not a number"
+            raise InputError(f"{path}: line {line}: column {column!r}: {what}")
+        if not math.isfinite(float(cell)):
+            raise InputError(f"{path}: line {line}: column {column!r}: {cell.strip()} is out of range")
+    raise AssertionError("unreachable: every cell was a finite number")  # pragma: no cover
+
+
+# -- measurements ------------------------------------------------------------------------------
+def measurement_warnings(path, robot, q, position, lines, *, length_unit="m", joint_unit="rad"):
+    """Warnings on values that are possible but doubtful.
+
+    Parameters
+    ----------
+    q : array, shape (M, n), joint values (SI)
+    position : array, shape (M, 3), measured points (m)
+    lines : array, shape (M,), the file line of each row
+
+    Returns
+    -------
+    list of str
+    """
+    from ._model import JointType
+    out = []
+    lines = np.asarray(lines)
+    lim = robot.limits
+    for j, name in enumerate(robot.joint_names):
+        rev = robot.joint_types[j] is JointType.REVOLUTE
+        unit = "rad" if rev else "m"
+        qj = q[:, j]
+        big = MAX_REVOLUTE_RAD if rev else MAX_PRISMATIC_M
+        k = int(np.argmax(np.abs(qj)))
+        if abs(qj[k]) > big:
+            hint = ("degrees read as radians? use --joint-unit deg" if rev and joint_unit == "rad"
+                    else "millimetres read as metres? use --length-unit mm" if not rev else "wrong unit?")
+            out.append(f"{path}: line {lines[k]}: joint {name} = {qj[k]:.6g} {unit}: {hint}")
+        lo, hi = lim[j]
+        outside = np.flatnonzero((qj < lo - LIMIT_TOL) | (qj > hi + LIMIT_TOL))
+        if len(outside):
+            i = outside[0]
+            out.append(f"{path}: line {lines[i]}: joint {name} = {qj[i]:.6g} {unit} is outside its "
+                       f"limits [{lo:.6g}, {hi:.6g}]" + (f" ({len(outside)} rows in all)" if len(outside) > 1 else ""))
+    norm = np.linalg.norm(position, axis=1)
+    k = int(np.argmax(norm))
+    if norm[k] > MAX_POSITION_M:
+        hint = "millimetres read as metres? use --length-unit mm" if length_unit == "m" else "wrong unit?"
+        out.append(f"{path}: line {lines[k]}: a measured point {norm[k]:.6g} m from the origin: {hint}")
+    reach = robot_reach(robot)
+    moving = len(q) >= 3 and np.ptp(q, axis=0).max() > 0.1
+    if reach > 0.1 and moving and np.ptp(position, axis=0).max() < 1e-2 * reach:
+        out.append(f"{path}: the measured points all lie within {np.ptp(position, axis=0).max() * 1e3:.3g} mm "
+                   f"of each other for a robot of reach {reach:.3g} m: metres read as millimetres?")
+    return out
+
+
+def robot_reach(robot) -> float:
+    """Sum of the absolute constant translations of the joint chain (m): a size scale."""
+    from ._model import Motion
+    return float(sum(abs(e.value) for e in robot.elements
+                     if e.motion is Motion.TRANSLATION and not e.name.startswith(("base.", "tool."))))
+
+
+def robot_warnings(robot, source) -> list:
+    """Warnings on a robot file's values: limits that look like degrees, lengths like mm."""
+    from ._model import JointType, Motion
+    out = []
+    for j, name in enumerate(robot.joint_names):
+        lo, hi = robot.limits[j]
+        rev = robot.joint_types[j] is JointType.REVOLUTE
+        if np.isfinite(lo) and np.isfinite(hi) and max(abs(lo), abs(hi)) > (MAX_REVOLUTE_RAD if rev else MAX_PRISMATIC_M):
+            hint = "degrees? robot files are in radians" if rev else "millimetres? robot files are in metres"
+            out.append(f"{source}: joints[{j + 1}].limits: [{lo:.6g}, {hi:.6g}]: {hint}")
+    for e in robot.elements:
+        if e.motion is Motion.TRANSLATION and abs(e.value) > MAX_LINK_M:
+            out.append(f"{source}: {e.name} = {e.value:.6g} m: millimetres? robot files are in metres")
+    return out
+
+
+# -- what the data can identify ----------------------------------------------------------------
+def excitation_report(robot, data, candidates, ident):
+    """Why parameters that well-spread poses would identify are not identified by ``data``.
+
+    Parameters
+    ----------
+    robot : Robot, the model the identifiability was computed at
+    data : Measurements
+    candidates : sequence of str, the parameters free to be identified
+    ident : Identifiability of ``candidates`` from ``data``
+
+    Returns
+    -------
+    warnings : list of str
+    reasons : dict name -> reason, for each parameter lost to the data (not to the structure)
+
+    Raises
+    ------
+    InputError when the distinct poses give no more equations than identified parameters
+    (the fit would be exact and say nothing).
+    """
+    from ._identify import identifiability
+    from ._simulate import random_configurations
+    from ._transforms import matrix_from_rotvec
+    from ._data import Measurements
+    q = np.asarray(data.q)
+    distinct = len(np.unique(np.round(q, 12), axis=0))
+    rows_per_pose = 6 if data.n_rotation else 3
+    if distinct * rows_per_pose <= ident.rank:
+        raise InputError(f"{data.source}: {_plural(len(data), 'row')} with {_plural(distinct, 'distinct pose')} give "
+                         f"{distinct * rows_per_pose} independent equations for {ident.rank} parameters: "
+                         f"too few poses to calibrate (the fit would be exact and say nothing)")
+
+    def reference(qr):
+        T = _fk(robot, qr)
+        rot = T[:, :3, :3] if data.n_rotation else None
+        ref = Measurements(qr, T[:, :3, 3], rot, None, float(np.median(data.sigma_p)),
+                           float(np.median(data.sigma_r)), source="reference")
+        return set(identifiability(robot, ref, candidates).identified)
+
+    rng = np.random.default_rng(REFERENCE_SEED)
+    qr = random_configurations(robot, REFERENCE_POSES, rng)
+    structural = reference(qr)
+    lost = [n for n in candidates if n in structural and n not in ident.identified]
+    warns, reasons = [], {}
+    if not lost:
+        return warns, reasons
+    span = np.ptp(q, axis=0)
+    explained = set()
+    for j in np.flatnonzero(span < CONSTANT_JOINT):
+        qc = qr.copy()
+        qc[:, j] = q[0, j]
+        by_joint = [n for n in lost if n not in reference(qc)]
+        name = robot.joint_names[j]
+        if by_joint:
+            why = f"joint {name} never moves in the data (every row at {q[0, j]:.6g})"
+            for n in by_joint:
+                reasons[n] = why
+            explained.update(by_joint)
+            warns.append(f"{data.source}: {why}: {', '.join(by_joint)} cannot be identified and are "
+                         "held at their given values")
+        else:
+            warns.append(f"{data.source}: joint {name} never moves in the data (every row at {q[0, j]:.6g})")
+    rest = [n for n in lost if n not in explained]
+    if rest:
+        why = (f"the {distinct} distinct poses do not vary enough"
+               + (f" ({len(data)} rows)" if distinct != len(data) else ""))
+        for n in rest:
+            reasons[n] = why
+        warns.append(f"{data.source}: {why}: {', '.join(rest)} cannot be identified from this data "
+                     "(well-spread poses would identify them) and are held at their given values")
+    return warns, reasons
+
+
+def check_fit(robot, data, method, nfev, nominal=None) -> None:
+    """ComputationError when a converged fit is no calibration: it still misses the median
+    row by more than ``BAD_FIT_FRACTION`` of the robot's size (a local minimum or the wrong
+    robot), or it changed the robot's size (the sum of its link lengths) by more than
+    ``SIZE_CHANGE`` (wrong units, or the wrong robot)."""
+    from ._errors import ComputationError
+    from ._kinematics import forward_kinematics
+    reach = max(robot_reach(robot), 0.1)
+    if nominal is not None:
+        before = robot_reach(nominal)
+        if before > 0 and abs(reach - before) > SIZE_CHANGE * before:
+            raise ComputationError(f"{data.source}: {method} fitted a robot of size {reach:.4g} m to a "
+                                   f"robot file of size {before:.4g} m (the sum of its link lengths): the "
+                                   "data are in other units (--length-unit, --joint-unit) or of another "
+                                   "robot; nothing was written")
+    e = np.linalg.norm(forward_kinematics(robot, data.q)[:, :3, 3] - data.position, axis=1)
+    med = float(np.median(e))  # the typical row: a few gross outliers do not count here
+    if med > BAD_FIT_FRACTION * reach:
+        raise ComputationError(f"{data.source}: {method} converged after {nfev} evaluations to a model "
+                               f"that misses the typical row by {med * 1e3:.4g} mm (median), "
+                               f"{med / reach:.0%} of the robot's size ({reach:.3g} m): a local minimum "
+                               "or the wrong robot; check the robot file (signs, units, the tip link) "
+                               "and the units of the data; nothing was written")
+
+
+def _plural(k, word):
+    return f"{k} {word}{'' if k == 1 else 's'}"
+
+
+def _fk(robot, q):
+    from ._kinematics import forward_kinematics
+    return forward_kinematics(robot, q)
+
+
+# -- the command line --------------------------------------------------------------------------
+@contextlib.contextmanager
+def cli_session(stream=None):
+    """For one command-line run: KinecalWarnings printed as one ``warning: ...`` line each,
+    other warnings hidden, and input files protected from being written over.
+    """
+    from ._io import protect_inputs
+    stream = stream if stream is not None else sys.stderr
+
+    def show(message, category, filename, lineno, file=None, line=None):
+        if issubclass(category, KinecalWarning):
+            print(f"warning: {message}", file=stream)
+
+    with _warnings.catch_warnings():
+        _warnings.simplefilter("always", KinecalWarning)
+        _warnings.showwarning = show
+        with protect_inputs():
+            yield
