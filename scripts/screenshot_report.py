@@ -1,52 +1,28 @@
-"""Render a sample calibration report and its screenshot in headless Chromium.
+"""Screenshot of the demo's calibration report in headless Chromium.
 
-    .venv/bin/python scripts/screenshot_report.py [--out docs/images/report.png] [--html FILE]
+    .venv/bin/python scripts/screenshot_report.py [--out docs/images/report.png] [--keep DIR]
 
-A simulated calibration (the seed's reference and actual UR5 DH tables, 40 random poses,
-Gaussian position noise sigma 0.02 mm, 30 % of the poses held out; seed 3) is written as a
-report, opened in headless Chromium (no network, no GPU, a throw-away profile), and the
-screenshot is reduced to a 256-colour PNG. Needs `chromium` (apt-get install chromium).
+Runs ``kinecal demo`` (the seed's simulation, fixed seed) into a temporary folder, opens its
+``report.html`` in headless Chromium (a throw-away profile, no network, no GPU) at
+1200 x 2400 pixels, and reduces the screenshot to a 256-colour PNG. Needs ``chromium``
+(``apt-get install -y chromium``). Prints the sizes and the report's image count, and fails
+if the report references anything outside itself.
 """
 
 from __future__ import annotations
 
 import argparse
-import os
+import re
 import shutil
 import subprocess
 import sys
 import tempfile
 from pathlib import Path
 
-import numpy as np
-
-import kinecal
-from kinecal._report import write_report
-
-SEED = 3
-POSES = 40
-NOISE_M = 2e-5
-HOLDOUT = 0.3
 WINDOW = (1200, 2400)
 
 
-def sample_report(path):
-    """Write the sample report to ``path``; returns the calibration result."""
-    rng = np.random.default_rng(SEED)
-    nominal = kinecal.load_robot("ur5-seed")
-    actual = kinecal.load_robot("ur5-seed-actual")
-    q = kinecal.random_configurations(nominal, POSES, rng)
-    data = kinecal.simulate_measurements(actual, q, rng, noise=NOISE_M, source="simulated (ur5-seed-actual)")
-    fit, held = kinecal.split_holdout(len(data), HOLDOUT, rng)
-    result = kinecal.calibrate(nominal, data.subset(fit))
-    provenance = {"seed": SEED, "command": " ".join(["python"] + sys.argv),
-                  "simulation": f"{POSES} random poses of ur5-seed-actual, position noise sigma "
-                                f"{NOISE_M * 1e3} mm per axis, {HOLDOUT:.0%} held out"}
-    write_report(path, result, holdout=data.subset(held), data=data.subset(fit), provenance=provenance)
-    return result
-
-
-def chromium():
+def chromium() -> str:
     for name in ("chromium", "chromium-browser", "google-chrome"):
         exe = shutil.which(name)
         if exe:
@@ -54,38 +30,47 @@ def chromium():
     sys.exit("error: chromium not found (apt-get install -y chromium)")
 
 
-def screenshot(html, png, size=WINDOW):
-    """Headless Chromium screenshot of ``html`` to ``png``."""
+def screenshot(html, png, size=WINDOW) -> None:
+    """Headless Chromium screenshot of the file ``html`` to ``png``."""
     with tempfile.TemporaryDirectory() as profile:
         cmd = [chromium(), "--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
                "--disable-component-update", "--disable-sync", "--no-first-run", "--hide-scrollbars",
-               f"--user-data-dir={profile}", f"--screenshot={png}", f"--window-size={size[0]},{size[1]}",
-               Path(html).resolve().as_uri()]
+               f"--user-data-dir={profile}", f"--screenshot={Path(png).resolve()}",
+               f"--window-size={size[0]},{size[1]}", Path(html).resolve().as_uri()]
         subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, timeout=120)
 
 
-def shrink(png):
+def shrink(png) -> None:
     """Reduce a screenshot to 256 colours (a report is mostly flat colour)."""
     from PIL import Image
     with Image.open(png) as im:
-        small = im.convert("RGB").quantize(colors=256, method=Image.Quantize.MEDIANCUT, dither=Image.Dither.NONE)
+        small = im.convert("RGB").quantize(colors=256, method=Image.Quantize.MEDIANCUT,
+                                           dither=Image.Dither.NONE)
     small.save(png, optimize=True)
 
 
-def main(argv=None):
+def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default="docs/images/report.png", help="screenshot PNG to write")
-    ap.add_argument("--html", help="also keep the report here (default: a temporary file)")
+    ap.add_argument("--keep", metavar="DIR", help="run the demo into DIR and keep its files")
     args = ap.parse_args(argv)
     with tempfile.TemporaryDirectory() as tmp:
-        html = Path(args.html or os.path.join(tmp, "report.html"))
-        result = sample_report(html)
+        folder = Path(args.keep or tmp)
+        subprocess.run([sys.executable, "-m", "kinecal._cli", "demo", "--out", str(folder)], check=True,
+                       stdout=subprocess.DEVNULL)
+        html = folder / "report.html"
+        text = html.read_text(encoding="utf-8")
+        external = re.findall(r'(?:src|href)="(?!data:)([^"]*)"', text) + re.findall(r"https?://", text)
+        if external:
+            sys.exit(f"error: {html} references {external[:3]}")
+        Path(args.out).parent.mkdir(parents=True, exist_ok=True)
         screenshot(html, args.out)
         shrink(args.out)
-    print(f"report {html} ({html.stat().st_size if html.exists() else 0} bytes), "
-          f"screenshot {args.out} ({os.path.getsize(args.out)} bytes); "
-          f"fit rms {result.rms_mm:.4f} mm")
+        n_img = text.count('src="data:image/png;base64,')
+        print(f"{html}: {len(text)} bytes, {n_img} embedded PNG images; "
+              f"{args.out}: {Path(args.out).stat().st_size} bytes")
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

@@ -38,6 +38,8 @@ def new_axes(figsize=FIGSIZE):
 
 def _pose_axis(ax, n_fit, n_held):
     """Shade the held-out band and label the two groups of poses."""
+    from matplotlib.ticker import MaxNLocator
+    ax.xaxis.set_major_locator(MaxNLocator(integer=True))
     ax.set_xlim(0.3, n_fit + n_held + 0.7)
     if n_held:
         ax.axvspan(n_fit + 0.5, n_fit + n_held + 0.7, color="0.93", zorder=0)
@@ -67,10 +69,11 @@ def plot_errors(result, holdout=None, ax=None):
     n_fit, n_held = len(e["fit_before"]), len(e["held_before"])
     x_fit = np.arange(1, n_fit + 1)
     x_held = np.arange(n_fit + 1, n_fit + n_held + 1)
+    ms, lw = _marker(n_fit + n_held)
     for key, color, label in (("before", BEFORE, "before calibration"), ("after", AFTER, "after calibration")):
-        ax.plot(x_fit, _positive(e[f"fit_{key}"] * 1e3), "o-", color=color, ms=3.5, lw=0.8, label=label)
+        ax.plot(x_fit, _positive(e[f"fit_{key}"] * 1e3), "o-", color=color, ms=ms, lw=lw, label=label)
         if n_held:
-            ax.plot(x_held, _positive(e[f"held_{key}"] * 1e3), "s-", color=color, ms=3.5, lw=0.8,
+            ax.plot(x_held, _positive(e[f"held_{key}"] * 1e3), "s-", color=color, ms=ms, lw=lw,
                     mfc="white")
     out = np.asarray(result.outliers, dtype=int)
     if len(out):
@@ -85,8 +88,10 @@ def plot_errors(result, holdout=None, ax=None):
     return ax
 
 
-def plot_histogram(result, holdout=None, ax=None, bins=30):
+def plot_histogram(result, holdout=None, ax=None, bins=None):
     """Histogram of the position errors before and after calibration (mm, log-spaced bins).
+
+    ``bins`` defaults to twice the square root of the number of poses, within 8 to 30.
 
     Returns
     -------
@@ -104,6 +109,8 @@ def plot_histogram(result, holdout=None, ax=None, bins=30):
     lo, hi = (values.min(), values.max()) if len(values) else (1e-6, 1.0)
     if hi <= lo * 1.01:
         lo, hi = lo / 2, hi * 2
+    if bins is None:
+        bins = int(np.clip(2 * np.sqrt(len(e["fit_after"]) + len(e["held_after"])), 8, 30))
     edges = np.geomspace(lo, hi, bins + 1)
     for label, v, color, ls in groups:
         ax.hist(np.clip(v * 1e3, lo, hi), bins=edges, histtype="step", color=color, ls=ls, lw=1.5,
@@ -141,10 +148,11 @@ def plot_residuals(result, data, holdout=None, ax=None, orientation=False):
     n_fit, n_held = len(fit), len(held)
     x_fit = np.arange(1, n_fit + 1)
     x_held = np.arange(n_fit + 1, n_fit + n_held + 1)
+    ms, _ = _marker(n_fit + n_held)
     for k, (name, color) in enumerate(zip(names, AXIS_COLORS)):
-        ax.plot(x_fit, fit[:, k], "o", color=color, ms=3.5, label=name)
+        ax.plot(x_fit, fit[:, k], "o", color=color, ms=ms, label=name)
         if n_held:
-            ax.plot(x_held, held[:, k], "s", color=color, ms=3.5, mfc="white")
+            ax.plot(x_held, held[:, k], "s", color=color, ms=ms, mfc="white")
     ax.axhline(0.0, color="0.4", lw=0.8)
     lim = np.nanmax(np.abs(np.concatenate([fit, held]))) if n_fit + n_held else 1.0
     if np.isfinite(lim) and lim > 0:
@@ -176,6 +184,8 @@ def plot_singular_values(result, ax=None):
                    label=f"largest / {ILL_CONDITIONED:.0e} (ill-conditioned below)")
         ax.legend(fontsize=8, loc="upper right", framealpha=0.9)
         ax.set_xlim(0.3, len(s) + 0.7)
+    from matplotlib.ticker import MaxNLocator
+    ax.xaxis.set_major_locator(MaxNLocator(integer=True))
     ax.set_yscale("log")
     ax.set_xlabel("index (identified parameters: %d)" % len(s))
     ax.set_ylabel("singular value")
@@ -195,6 +205,13 @@ def png_bytes(ax, dpi=100) -> bytes:
         import matplotlib.pyplot as plt
         plt.close(fig)
     return buf.getvalue()
+
+
+def _marker(n):
+    """Marker size and line width for ``n`` poses: lines only where they can be followed."""
+    if n <= 60:
+        return 3.5, 0.8
+    return (2.5, 0.0) if n <= 200 else (1.8, 0.0)
 
 
 def _positive(v):

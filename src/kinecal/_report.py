@@ -373,18 +373,27 @@ def _provenance_section(result, data, holdout, provenance):
 
 # -- pictures ----------------------------------------------------------------------------------
 def _pictures(result, holdout, data):
-    """The report's pictures as ``(title, data URI)`` and the notes on those that failed."""
+    """The report's pictures as ``(title, caption, data URI)`` and notes on those that failed."""
     from . import _plot
-    specs = [("Position error per pose", lambda: _plot.plot_errors(result, holdout)),
-             ("Error histogram", lambda: _plot.plot_histogram(result, holdout))]
+    specs = [("Position error per pose",
+              "Distance from the measured point to the model's, nominal (orange) and calibrated (blue) "
+              "model; fit poses filled, held-out poses hollow; log scale.",
+              lambda: _plot.plot_errors(result, holdout)),
+             ("Error histogram", "The same errors as distributions, log-spaced bins.",
+              lambda: _plot.plot_histogram(result, holdout))]
     if data is not None:
-        specs.append(("Position residuals per axis", lambda: _plot.plot_residuals(result, data, holdout)))
+        specs.append(("Position residuals per axis",
+                      "Calibrated model minus measured point, x, y and z of the measurement frame.",
+                      lambda: _plot.plot_residuals(result, data, holdout)))
         if data.n_rotation:
             specs.append(("Orientation residuals per axis",
+                          "Rotation vector of R_model R_measured^T, per axis, degrees.",
                           lambda: _plot.plot_residuals(result, data, holdout, orientation=True)))
-    specs.append(("Singular values", lambda: _plot.plot_singular_values(result)))
+    specs.append(("Singular values", "Column-scaled identification Jacobian of the identified "
+                  "parameters; a value far below the others is a direction the poses hardly see.",
+                  lambda: _plot.plot_singular_values(result)))
     pics, failed = [], []
-    for title, draw in specs:
+    for title, caption, draw in specs:
         try:
             png = _plot.png_bytes(draw())
         except ImportError as exc:
@@ -395,7 +404,7 @@ def _pictures(result, holdout, data):
             failed.append(f"The picture &ldquo;{_e(title)}&rdquo; could not be drawn "
                           f"({_e(type(exc).__name__)}: {_e(exc)}); the numeric results are complete.")
             continue
-        pics.append((title, "data:image/png;base64," + base64.b64encode(png).decode("ascii")))
+        pics.append((title, caption, "data:image/png;base64," + base64.b64encode(png).decode("ascii")))
     return pics, failed
 
 
@@ -404,7 +413,7 @@ def _picture_section(pics, notes):
         body = "".join(f'<p class="note warn">{n}</p>' for n in notes)
         return f'<section id="pictures"><h2>Pictures</h2>{body}</section>'
     figs = "".join(f'<figure><img src="{uri}" alt="{_e(t)}" width="560" height="340">'
-                   f"<figcaption>{_e(t)}</figcaption></figure>" for t, uri in pics)
+                   f"<figcaption>{_e(c)}</figcaption></figure>" for t, c, uri in pics)
     return f'<section id="pictures"><h2>Pictures</h2><div class="grid">{figs}</div></section>'
 
 
