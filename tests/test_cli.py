@@ -333,3 +333,52 @@ def test_installed_script(tmp_path):
     assert p.stderr.startswith("error:") and len(p.stderr.strip().splitlines()) == 1
     p = subprocess.run([str(exe), "show", "ur5-seed"], capture_output=True, text=True, timeout=60)
     assert p.returncode == 0 and "ur5-seed" in p.stdout
+
+
+# -- the README's tutorial is true --------------------------------------------------------------
+README = Path(__file__).resolve().parents[1] / "README.md"
+
+
+def readme_commands():
+    """``(command, expected output lines)`` of each ``$ kinecal ...`` block in the README."""
+    blocks, lines = [], README.read_text().splitlines()
+    i = 0
+    while i < len(lines):
+        s = lines[i].strip()
+        if lines[i].startswith("    $ kinecal "):
+            cmd = s[2:]
+            while cmd.endswith("\\"):
+                i += 1
+                cmd = cmd[:-1] + " " + lines[i].strip()
+            expect = []
+            i += 1
+            while i < len(lines) and lines[i].startswith("    ") and not lines[i].startswith("    $ "):
+                if lines[i].strip() != "...":
+                    expect.append(" ".join(lines[i].split()))
+                i += 1
+            blocks.append((cmd, expect))
+            continue
+        i += 1
+    return blocks
+
+
+def test_readme_tutorial_output_is_what_the_commands_print(capsys, tmp_path, monkeypatch, real_data):
+    import shlex
+    monkeypatch.chdir(tmp_path)
+    blocks = readme_commands()
+    assert len(blocks) >= 5
+    for cmd, expect in blocks:
+        argv = shlex.split(cmd.replace("$D", str(real_data / "ur5e-pendant")))[1:]
+        rc, out, err = run(capsys, *argv)
+        assert rc == 0, (cmd, err)
+        got = {" ".join(line.split()) for line in out.splitlines()}
+        for line in expect:
+            assert line in got, (cmd, line)
+    # the parameter table: kinecal's and the factory's values as `kinecal show` prints them
+    ours = run(capsys, "show", "ur5e-all-rows.yaml")[1]
+    factory = run(capsys, "show", "ur5e-factory.yaml")[1]
+    rows = [r.split("|")[1:-1] for r in README.read_text().splitlines() if r.startswith("| a") or r.startswith("| d4")]
+    assert len(rows) == 5
+    for _, nominal, kc, fac in rows:
+        assert kc.strip() in ours and fac.strip() in factory
+    assert "162.7291" in factory and "0.2389" in ours

@@ -31,7 +31,8 @@ class _UsageError(Exception):
 
 def build_parser() -> argparse.ArgumentParser:
     from . import __version__
-    parser = _Parser(prog="kinecal", description="Kinematic calibration of serial robot arms.")
+    parser = _Parser(prog="kinecal", description="Kinematic calibration of serial robot arms.",
+                     epilog="`kinecal COMMAND --help` describes a command; docs/cli.md all of them.")
     parser.add_argument("--version", action="version", version=f"kinecal {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     for name in COMMAND_MODULES:
