@@ -18,8 +18,9 @@ success and grows by 4 on failure, so the iteration is Newton's near a solution.
 
 Status per row: ``converged`` (position and angle residuals within tolerance, joints within
 limits, Jacobian well conditioned), ``out of limits`` (converged outside the joint limits),
-``singular`` (the scaled Jacobian's condition number exceeds ``singular_condition``: the
-target is at a singularity, the correction is not unique), ``not converged`` (the residual
+``singular`` (the scaled Jacobian's condition number at the end exceeds
+``singular_condition``, 1000 by default: the target is at or near a singularity, where the
+correction is large and barely determined, whether or not the residual reached tolerance), ``not converged`` (the residual
 stays above tolerance: out of reach, or the start is too far).
 """
 
@@ -101,7 +102,7 @@ def pose_error(T, target, orientation=True):
 
 
 def solve_ik(robot, target, q_start, *, orientation=True, length_scale=0.1, max_iterations=100,
-             tol_position=1e-9, tol_angle=1e-9, singular_condition=1e6) -> Compensation:
+             tol_position=1e-9, tol_angle=1e-9, singular_condition=1e3) -> Compensation:
     """Joints at which ``robot`` reaches ``target``, from ``q_start`` (batched LM).
 
     Parameters
@@ -167,10 +168,8 @@ def solve_ik(robot, target, q_start, *, orientation=True, length_scale=0.1, max_
     lo, hi = robot.limits[:, 0], robot.limits[:, 1]
     inside = np.all((q >= lo - 1e-12) & (q <= hi + 1e-12), axis=1)
     conv = (pos <= tol_position * 10) & (ang <= tol_angle * 10)
-    status = np.where(~conv, "not converged",
-                      np.where(cond > singular_condition, "singular",
-                               np.where(~inside, "out of limits", "converged")))
-    status = np.where(~conv & (cond > singular_condition), "singular", status)
+    status = np.where(cond > singular_condition, "singular",
+                      np.where(~conv, "not converged", np.where(~inside, "out of limits", "converged")))
     return Compensation(q, np.asarray(q_start, dtype=float).reshape(M, n), target, pos, ang,
                         status.astype(object), iters, cond)
 

@@ -331,3 +331,38 @@ def check_same_fk(a: Robot, b: Robot, what, *, n=200, seed=0, tol=FK_TOL):
         raise ComputationError(f"{what}: forward kinematics changed by {dp:.3g} m, {dR:.3g} rad "
                                f"(robot {a.name!r})")
     return max(dp, dR)
+
+
+# -- the pendant's readings --------------------------------------------------------------------
+PENDANT_STEPS = {"joint": math.radians(0.01), "length": 1e-5, "angle": 1e-3}
+
+
+def pendant_sigmas(robot: Robot, q, steps=None):
+    """Per-row standard deviations of pendant readings from their display resolution.
+
+    The pendant shows joints to 0.01 degree, X/Y/Z to 0.01 mm and the rotation vector to
+    0.001 rad; a value rounded to step ``s`` is off by ``s / sqrt(12)`` (standard deviation).
+    The joints' rounding moves the pose through the joint Jacobian ``J = [J_p; J_w]``::
+
+        sigma_p^2 = s_q^2 |J_p|_F^2 / 3 + s_l^2,   sigma_r^2 = s_q^2 |J_w|_F^2 / 3 + s_a^2
+
+    (per axis, averaged over the three axes). Only the joints are used, not the readings.
+
+    Parameters
+    ----------
+    robot : Robot, the nominal model
+    q : array-like, shape (M, 6), the joint readings (rad)
+    steps : dict, optional, overrides of :data:`PENDANT_STEPS`
+
+    Returns
+    -------
+    sigma_p, sigma_r : arrays, shape (M,) (m, rad)
+    """
+    from ._compensate import joint_jacobian
+    st = {**PENDANT_STEPS, **(steps or {})}
+    s = {k: v / math.sqrt(12.0) for k, v in st.items()}
+    _, J = joint_jacobian(robot, q)
+    jp = np.sum(J[:, :3] ** 2, axis=(1, 2)) / 3.0
+    jr = np.sum(J[:, 3:] ** 2, axis=(1, 2)) / 3.0
+    return (np.sqrt(s["joint"] ** 2 * jp + s["length"] ** 2),
+            np.sqrt(s["joint"] ** 2 * jr + s["angle"] ** 2))
