@@ -144,3 +144,22 @@ def test_cross_validation_reports_held_out_folds():
     cv = kinecal.cross_validate(given, data, k=4, rng=1)
     assert len(cv["folds"]) == 4 and sum(f["n"] for f in cv["folds"]) == 60
     assert 0.01 < cv["rms_mm"] < 0.1  # held-out rows: noise plus model uncertainty
+
+
+def test_an_off_axis_point_given_as_the_flange_centre_is_still_fully_identified():
+    """The nominal structure holds a5 and alpha5 (the flange centre lies on axis 6); a real
+    reflector off that axis makes them separable, and the fit admits them."""
+    ref, act = kinecal.load_robot("ur5-seed"), kinecal.load_robot("ur5-seed-actual")
+    rng = np.random.default_rng(5)
+    q = kinecal.random_configurations(ref, 60, rng)
+    qh = kinecal.random_configurations(ref, 300, rng)
+    on_axis = kinecal.calibrate(ref, kinecal.simulate_measurements(act, q, rng, noise=0.05e-3))
+    assert "a5" in on_axis.unidentifiable and on_axis.condition_number < 100
+    T = np.eye(4)
+    T[:3, 3] = [0.05, -0.08, 0.06]
+    off = act.with_frame("tool", T)
+    res = kinecal.calibrate(ref, kinecal.simulate_measurements(off, q, rng, noise=0.05e-3))
+    assert {"a5", "alpha5"} <= set(res.identified) and res.condition_number < 100
+    err = np.linalg.norm(kinecal.forward_kinematics(res.robot, qh)[:, :3, 3]
+                         - kinecal.forward_kinematics(off, qh)[:, :3, 3], axis=1)
+    assert err.mean() < 0.1e-3

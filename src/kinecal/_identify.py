@@ -162,7 +162,10 @@ def identifiability(robot: Robot, data, free=None, *, J=None, tol=DEPENDENCY_TOL
     cols = {n: J[:, names.index(n)] for n in order}
     norms = {n: np.linalg.norm(c) for n, c in cols.items()}
     scale = max(norms.values()) if norms else 1.0
-    Q = []
+    # the orthonormal basis so far, rows Q[:k], and the admitted unit columns in it:
+    # column_i = Q[:k].T @ Rg[:k, i], Rg upper triangular (a QR factorisation, built as we go)
+    Q = np.empty((len(order), J.shape[0]))
+    Rg = np.zeros((len(order), len(order)))
     chosen, held = [], {}
     for n in order:
         if norms[n] <= 1e-12 * scale:
@@ -170,18 +173,25 @@ def identifiability(robot: Robot, data, free=None, *, J=None, tol=DEPENDENCY_TOL
             continue
         v = cols[n] / norms[n]
         w = v.copy()
-        for _ in range(2):  # twice is enough (Kahan-Parlett)
-            for qv in Q:
-                w -= (qv @ w) * qv
+        k = len(chosen)
+        Qk = Q[:k]
+        c = np.zeros(k)
+        for _ in range(2):  # twice is enough (Kahan-Parlett), one projection on the basis each
+            dc = Qk @ w
+            w -= Qk.T @ dc
+            c += dc
         res = np.linalg.norm(w)
         if res < tol:
-            A = np.column_stack([cols[c] / norms[c] for c in chosen])
-            coef = np.linalg.lstsq(A, v, rcond=None)[0]
+            # v = sum_i coef_i column_i: the least-squares coefficients, from Rg coef = c
+            coef = np.linalg.solve(Rg[:k, :k], c)
             big = np.argsort(-np.abs(coef))
-            partners = [chosen[i] for i in big if abs(coef[i]) > 0.05 * np.abs(coef).max()][:4]
+            cmax = np.abs(coef).max()
+            partners = [chosen[i] for i in big if abs(coef[i]) > 0.05 * cmax][:4]
             held[n] = "indistinguishable from " + ", ".join(partners)
             continue
-        Q.append(w / res)
+        Q[k] = w / res
+        Rg[:k, k] = c
+        Rg[k, k] = res
         chosen.append(n)
     if chosen:
         A = np.column_stack([cols[c] / norms[c] for c in chosen])
@@ -414,6 +424,23 @@ def calibrate(robot: Robot, data, *, fix=(), free=None, method="lm", loss="linea
     rows = np.arange(len(data))
     result = _solve(nominal, start, data, candidates, held_given, method, loss,
                     prior_sigma_length, prior_sigma_angle, max_iterations, outlier_quantile)
+    if any(n.startswith("tool.") for n in candidates):
+        # The nominal tool point may sit on the last joint's axis (the flange centre, an
+        # unknown reflector given as zero) while the real point is off it: then the last
+        # links' parameters the nominal structure held are separable after all. Admit those
+        # that are clearly separable at the fitted model (a component of at least
+        # 1/ILL_CONDITIONED outside the span of the rest), and refit from there.
+        fitted = result["robot"]
+        look = identifiability(fitted, data, candidates, tol=1.0 / ILL_CONDITIONED,
+                               J=_column_equivalent(residuals(fitted, data)[1]))
+        if set(look.identified) > set(result["identified"]):
+            again = _solve(nominal, fitted, data, candidates, held_given, method, loss,
+                           prior_sigma_length, prior_sigma_angle, max_iterations, outlier_quantile,
+                           structure=fitted, admit_tol=1.0 / ILL_CONDITIONED)
+            again["warnings"].append("admitted at the fitted tool point: " + ", ".join(
+                n for n in again["identified"] if n not in result["identified"]))
+            again["structure"] = fitted
+            result = again
     if drop_outliers:
         # refit without the flagged rows, with the plain least squares that is efficient on
         # the Gaussian rest, until no further row is flagged (three rounds at most)
@@ -424,9 +451,12 @@ def calibrate(robot: Robot, data, *, fix=(), free=None, method="lm", loss="linea
                 break
             dropped = np.union1d(dropped, new)
             keep = np.setdiff1d(rows, dropped)
+            structure = result.get("structure")
             result = _solve(nominal, start, data.subset(keep), candidates, held_given,
                             "lm" if method == "lm" else method, "linear", prior_sigma_length,
-                            prior_sigma_angle, max_iterations, outlier_quantile)
+                            prior_sigma_angle, max_iterations, outlier_quantile,
+                            structure=structure, admit_tol=1.0 / ILL_CONDITIONED)
+            result["structure"] = structure
             result["used_rows"] = keep
         if len(dropped):
             result["outliers"] = dropped
@@ -489,14 +519,18 @@ def _column_equivalent(J):
 
 
 def _solve(nominal, start, data, candidates, held_given, method, loss, s_len, s_ang, max_iter,
-           outlier_quantile):
+           outlier_quantile, structure=None, admit_tol=DEPENDENCY_TOL):
     from scipy.optimize import least_squares
     names = list(nominal.param_names)
     # the structure (which parameters the pose set can tell apart) is a property of the
     # nominal model, not of the values a registration or a fit moves it to: a measured point
     # registered a few mm off the last axis must not make joint 5's a and theta separable
     r0, J0 = residuals(nominal, data)
-    ident = identifiability(nominal, data, candidates, J=_column_equivalent(J0))
+    if structure is None:
+        ident = identifiability(nominal, data, candidates, J=_column_equivalent(J0))
+    else:  # a second look at a fitted model: admit only what is clearly separable there
+        ident = identifiability(structure, data, candidates,
+                                J=_column_equivalent(residuals(structure, data)[1]), tol=admit_tol)
     from ._validate import excitation_report  # data that cannot identify what poses could
     data_warns, lost = excitation_report(nominal, data, candidates, ident)
     if not ident.identified:
