@@ -382,3 +382,20 @@ def test_readme_tutorial_output_is_what_the_commands_print(capsys, tmp_path, mon
     for _, nominal, kc, fac in rows:
         assert kc.strip() in ours and fac.strip() in factory
     assert "162.7291" in factory and "0.2389" in ours
+
+
+# -- docs/cli.md names every command and option, and no option that does not exist ---------------
+def test_cli_docs_match_the_parser():
+    import re
+    docs = (Path(__file__).resolve().parents[1] / "docs" / "cli.md").read_text()
+    parser = build_parser()
+    sub = next(a for a in parser._actions if a.__class__.__name__ == "_SubParsersAction")
+    sections = dict(re.findall(r"^## `kinecal ([a-z-]+)`\n(.*?)(?=^## |\Z)", docs, re.S | re.M))
+    for name, sp in sub.choices.items():
+        assert name in sections, f"docs/cli.md has no section for `kinecal {name}`"
+        options = {s for a in sp._actions for s in a.option_strings}
+        text = sections[name]
+        for opt in options - {"-h", "--help"}:
+            assert re.search(re.escape(opt) + r"(?![a-z-])", text), f"{name}: {opt} not in docs/cli.md"
+        for opt in set(re.findall(r"(?<![\w-])--[a-z][a-z0-9-]*", text)):
+            assert opt in options, f"docs/cli.md documents {opt} for `kinecal {name}`, which has none"
