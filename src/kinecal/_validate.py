@@ -140,13 +140,14 @@ def measurement_warnings(path, robot, q, position, lines, *, length_unit="m", jo
         qj = q[:, j]
         big = MAX_REVOLUTE_RAD if rev else MAX_PRISMATIC_M
         k = int(np.argmax(np.abs(qj)))
-        if abs(qj[k]) > big:
+        unit_wrong = abs(qj[k]) > big
+        if unit_wrong:
             hint = ("degrees read as radians? use --joint-unit deg" if rev and joint_unit == "rad"
                     else "millimetres read as metres? use --length-unit mm" if not rev else "wrong unit?")
             out.append(f"{path}: line {lines[k]}: joint {name} = {qj[k]:.6g} {unit}: {hint}")
         lo, hi = lim[j]
         outside = np.flatnonzero((qj < lo - LIMIT_TOL) | (qj > hi + LIMIT_TOL))
-        if len(outside):
+        if len(outside) and not unit_wrong:  # a wrong unit says it already
             i = outside[0]
             out.append(f"{path}: line {lines[i]}: joint {name} = {qj[i]:.6g} {unit} is outside its "
                        f"limits [{lo:.6g}, {hi:.6g}]" + (f" ({len(outside)} rows in all)" if len(outside) > 1 else ""))
