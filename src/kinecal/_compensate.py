@@ -18,10 +18,12 @@ success and grows by 4 on failure, so the iteration is Newton's near a solution.
 
 Status per row: ``converged`` (position and angle residuals within tolerance, joints within
 limits, Jacobian well conditioned), ``out of limits`` (converged outside the joint limits),
-``singular`` (the scaled Jacobian's condition number at the end exceeds
-``singular_condition``, 1000 by default: the target is at or near a singularity, where the
-correction is large and barely determined, whether or not the residual reached tolerance), ``not converged`` (the residual
-stays above tolerance: out of reach, or the start is too far).
+``singular`` (the scaled Jacobian's condition number exceeds ``singular_condition``, 1000
+by default, at the solution, or at the start of a row that did not converge: the target is
+at or near a singularity, where the correction is large and barely determined), ``out of
+reach`` (not converged, and the iteration ended where the Jacobian is singular: on the
+boundary of the model's workspace, nearest to a target beyond it), ``not converged`` (the residual
+stays above tolerance elsewhere: the start is too far, or too few iterations).
 """
 
 from __future__ import annotations
@@ -34,7 +36,7 @@ from ._errors import InputError
 from ._kinematics import check_joints, forward_kinematics, identification_jacobian
 from ._transforms import rotvec_from_matrix
 
-STATUSES = ("converged", "out of limits", "singular", "not converged")
+STATUSES = ("converged", "out of limits", "singular", "out of reach", "not converged")
 
 
 @dataclass(frozen=True, eq=False)
@@ -132,6 +134,7 @@ def solve_ik(robot, target, q_start, *, orientation=True, length_scale=0.1, max_
         return e, J[:, :rows] * w[None, :, None]
 
     e, J = evaluate(q, target)
+    cond_start = _condition(J, rows)
     cost = np.sum(e ** 2, axis=1)
     lam = np.full(M, 1e-6)
     iters = np.zeros(M, dtype=int)
@@ -161,17 +164,27 @@ def solve_ik(robot, target, q_start, *, orientation=True, length_scale=0.1, max_
     err = pose_error(T, target, True)
     pos = np.linalg.norm(err[:, :3], axis=1)
     ang = np.linalg.norm(err[:, 3:], axis=1) if orientation else np.zeros(M)
-    s = np.linalg.svd(J, compute_uv=False)
-    cond = np.where(s[:, -1] > 0, s[:, 0] / np.maximum(s[:, -1], 1e-300), np.inf)
-    if rows < n:  # redundant: the rank, not the smallest of n, is what matters
-        cond = s[:, 0] / np.maximum(s[:, rows - 1], 1e-300)
+    cond = _condition(J, rows)
     lo, hi = robot.limits[:, 0], robot.limits[:, 1]
     inside = np.all((q >= lo - 1e-12) & (q <= hi + 1e-12), axis=1)
     conv = (pos <= tol_position * 10) & (ang <= tol_angle * 10)
-    status = np.where(cond > singular_condition, "singular",
-                      np.where(~conv, "not converged", np.where(~inside, "out of limits", "converged")))
+    # singular: at a singular solution, or stuck where it started singular; a target beyond
+    # reach ends on the workspace's boundary, singular there but not at the start
+    singular = np.where(conv, cond, cond_start) > singular_condition
+    boundary = ~conv & (cond > singular_condition)
+    status = np.where(singular, "singular",
+                      np.where(boundary, "out of reach",
+                               np.where(~conv, "not converged",
+                                        np.where(~inside, "out of limits", "converged"))))
     return Compensation(q, np.asarray(q_start, dtype=float).reshape(M, n), target, pos, ang,
                         status.astype(object), iters, cond)
+
+
+def _condition(J, rows):
+    """Condition number of each (rows, n) Jacobian over its min(rows, n) singular values."""
+    s = np.linalg.svd(J, compute_uv=False)
+    k = min(rows, J.shape[2]) - 1
+    return s[:, 0] / np.maximum(s[:, k], 1e-300)
 
 
 def _small(e, w, tol_p, tol_a, orientation):
@@ -295,6 +308,9 @@ def read_targets(path, robot, *, cartesian=False, joint_unit="rad", length_unit=
     return q, transform_from(R, p), orientation
 
 
+_RETRY = ("not converged", "out of reach")
+
+
 def solve_with_restarts(robot, target, q_start, restarts=0, rng=None, **kwargs) -> Compensation:
     """:func:`solve_ik`, then up to ``restarts`` more tries for the rows that did not converge,
     each from seeded random joints within the limits."""
@@ -302,14 +318,14 @@ def solve_with_restarts(robot, target, q_start, restarts=0, rng=None, **kwargs) 
     rng = np.random.default_rng(rng)
     res = solve_ik(robot, target, q_start, **kwargs)
     for _ in range(restarts):
-        bad = np.flatnonzero(res.status == "not converged")
+        bad = np.flatnonzero(np.isin(res.status, _RETRY))
         if not len(bad):
             break
         q0 = random_configurations(robot, len(bad), rng)
         again = solve_ik(robot, target[bad], q0, **kwargs)
         fields = {k: getattr(res, k).copy() for k in ("q", "position_error", "angle_error", "status",
                                                      "iterations", "condition")}
-        better = again.status != "not converged"
+        better = ~np.isin(again.status, _RETRY)
         for k in fields:
             fields[k][bad[better]] = getattr(again, k)[better]
         res = Compensation(fields["q"], res.q_start, res.target, fields["position_error"],
