@@ -336,12 +336,13 @@ def test_installed_script(tmp_path):
 
 
 # -- the README's tutorial is true --------------------------------------------------------------
-README = Path(__file__).resolve().parents[1] / "README.md"
+ROOT = Path(__file__).resolve().parents[1]
+README = ROOT / "README.md"
 
 
-def readme_commands():
-    """``(command, expected output lines)`` of each ``$ kinecal ...`` block in the README."""
-    blocks, lines = [], README.read_text().splitlines()
+def doc_commands(path):
+    """``(command, expected output lines)`` of each ``$ kinecal ...`` block of a page."""
+    blocks, lines = [], path.read_text().splitlines()
     i = 0
     while i < len(lines):
         s = lines[i].strip()
@@ -362,18 +363,31 @@ def readme_commands():
     return blocks
 
 
-def test_readme_tutorial_output_is_what_the_commands_print(capsys, tmp_path, monkeypatch, real_data):
+def run_doc_commands(capsys, path, substitute=None):
+    """Run a page's commands in the current folder; each quoted output line must be printed."""
     import shlex
-    monkeypatch.chdir(tmp_path)
-    blocks = readme_commands()
+    blocks = doc_commands(path)
     assert len(blocks) >= 5
     for cmd, expect in blocks:
-        argv = shlex.split(cmd.replace("$D", str(real_data / "ur5e-pendant")))[1:]
-        rc, out, err = run(capsys, *argv)
+        for k, v in (substitute or {}).items():
+            cmd = cmd.replace(k, v)
+        rc, out, err = run(capsys, *shlex.split(cmd)[1:])
         assert rc == 0, (cmd, err)
         got = {" ".join(line.split()) for line in out.splitlines()}
         for line in expect:
             assert line in got, (cmd, line)
+
+
+def test_tutorial_page_output_is_what_the_commands_print(capsys, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    run_doc_commands(capsys, ROOT / "docs" / "tutorial.md")
+    meta = json.loads((tmp_path / "sim.csv.json").read_text())
+    assert meta["outliers"] == [1, 2, 19] and '"outliers": [1, 2, 19]' in (ROOT / "docs" / "tutorial.md").read_text()
+
+
+def test_readme_tutorial_output_is_what_the_commands_print(capsys, tmp_path, monkeypatch, real_data):
+    monkeypatch.chdir(tmp_path)
+    run_doc_commands(capsys, README, {"$D": str(real_data / "ur5e-pendant")})
     # the parameter table: kinecal's and the factory's values as `kinecal show` prints them
     ours = run(capsys, "show", "ur5e-all-rows.yaml")[1]
     factory = run(capsys, "show", "ur5e-factory.yaml")[1]
@@ -399,3 +413,21 @@ def test_cli_docs_match_the_parser():
             assert re.search(re.escape(opt) + r"(?![a-z-])", text), f"{name}: {opt} not in docs/cli.md"
         for opt in set(re.findall(r"(?<![\w-])--[a-z][a-z0-9-]*", text)):
             assert opt in options, f"docs/cli.md documents {opt} for `kinecal {name}`, which has none"
+
+
+def test_outlier_rows_are_rows_of_the_file(capsys, tmp_path):
+    from kinecal._cmd_core import _rows_of_file
+    assert _rows_of_file("2 rows look like outliers (0-based: 0, 3...); x", np.array([4, 7, 8, 9])) == \
+        "2 rows look like outliers (0-based rows of the file: 4, 9...); x"
+    data = tmp_path / "o.csv"
+    assert main(["simulate", "--robot", "ur5-seed", "--actual", "ur5-seed-actual", "--poses", "40",
+                 "--outliers", "2", "--seed", "3", "--out", str(data)]) == 0
+    truth = json.loads(Path(str(data) + ".json").read_text())["outliers"]
+    capsys.readouterr()
+    rc, out, err = run(capsys, "calibrate", data, "--robot", "ur5-seed", "--out", tmp_path / "c.yaml", "--json",
+                       "--fix", "base,tool", "--holdout", "0.25", "--seed", "2", "--drop-outliers")
+    s = json.loads(out)
+    fitted = sorted(set(truth) - set(s["holdout_rows"]))
+    assert rc == 0 and fitted and s["outliers"] == fitted
+    assert f"(0-based rows of the file: {', '.join(map(str, fitted))})" in err
+    assert s["holdout_mean_mm"] < 0.1

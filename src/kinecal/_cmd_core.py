@@ -260,6 +260,16 @@ def holdout_errors(before_robot, after_robot, data, prefix="holdout_") -> dict:
     return out
 
 
+def _rows_of_file(message, fit_idx):
+    """The engine's ``(0-based: i, j)`` rows of the fit data as rows of the whole file."""
+    import re
+
+    def to_file(m):
+        rows = ", ".join(str(int(fit_idx[int(i)])) for i in m.group(1).split(","))
+        return f"(0-based rows of the file: {rows}{m.group(2) or ''})"
+    return re.sub(r"\(0-based: ([0-9][0-9, ]*)(\.\.\.)?\)", to_file, message)
+
+
 def cmd_calibrate(args):
     import numpy as np
 
@@ -326,7 +336,7 @@ def cmd_calibrate(args):
             calib[k] = summary[k]
     save_robot(res.robot, args.out, calibration=_jsonable(calib))
     for w in res.warnings:
-        warn(w)
+        warn(_rows_of_file(w, fit_idx))
     if args.json:
         print_json(summary)
         return 0
@@ -389,7 +399,7 @@ def cmd_simulate(args):
 
     if args.poses < 1:
         raise InputError(f"--poses {args.poses}: must be at least 1")
-    for v, flag in ((args.noise_mm, "--noise-mm"), (args.noise_deg, "--noise-deg"),
+    for v, flag in ((args.noise_mm, "--noise-mm"), (args.noise_deg, "--noise-deg"), (args.outlier_mm, "--outlier-mm"),
                     (args.perturb_mm, "--perturb-mm"), (args.perturb_deg, "--perturb-deg")):
         if v is not None and not (math.isfinite(v) and v >= 0):
             raise InputError(f"{flag} {v}: must be zero or positive")
@@ -415,12 +425,16 @@ def cmd_simulate(args):
     else:
         actual, perturbation = robot, None
     q = random_configurations(robot, args.poses, rng)
+    if not 0 <= args.outliers <= args.poses:
+        raise InputError(f"--outliers {args.outliers}: must be between 0 and --poses ({args.poses})")
     data = simulate_measurements(actual, q, rng, noise=args.noise_mm * 1e-3,
                                  angle_noise=math.radians(args.noise_deg), orientation=args.orientation,
+                                 outliers=args.outliers, outlier_size=args.outlier_mm * 1e-3,
                                  source=str(args.out))
     meta = {"seed": seed, "poses": args.poses, "noise_mm": args.noise_mm,
             "noise_deg": args.noise_deg if args.orientation else None, "orientation": args.orientation,
             "perturbation": perturbation, "units": "m, rad",
+            "outliers": [int(i) for i in data.meta["outliers"]], "outlier_mm": args.outlier_mm if args.outliers else None,
             "provenance": provenance(args, [("robot", args.robot), ("actual", args.actual)], seed=seed),
             "actual_robot": dict_from_robot(actual)}
     write_measurements(args.out, data)
@@ -597,6 +611,10 @@ def register(sub):
     p.add_argument("--orientation", action="store_true", help="full-pose measurements (rx, ry, rz)")
     p.add_argument("--noise-deg", type=float, default=0.01, metavar="DEG",
                    help="with --orientation: orientation noise sigma per axis in deg (default 0.01)")
+    p.add_argument("--outliers", type=int, default=0, metavar="K",
+                   help="K rows (at random) get an extra error of --outlier-mm in a random direction")
+    p.add_argument("--outlier-mm", type=float, default=5.0, metavar="MM",
+                   help="size of the outliers' extra error in mm (default 5)")
     p.add_argument("--seed", type=int, metavar="S", help="random seed (default: a fresh one, printed)")
     p.add_argument("--save-actual", metavar="FILE", help="also write the measured robot as a robot file")
     p.set_defaults(func=cmd_simulate)
