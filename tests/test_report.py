@@ -269,3 +269,15 @@ def test_plot_functions_return_their_axes(seed_case):
     assert len(ax3.lines) == 7  # x, y, z for fit and held-out, and the zero line
     ax4 = _plot.plot_singular_values(result)
     assert np.allclose(ax4.lines[0].get_ydata(), result.singular_values)
+
+
+def test_report_leaves_pyplot_alone(seed_case):
+    import matplotlib.pyplot as plt
+    result, fit_data, held_data = seed_case
+    before = plt.get_fignums()
+    text = render_report(result, holdout=held_data, data=fit_data)
+    assert len(_images(text)) == 4
+    assert plt.get_fignums() == before
+    ax = _plot.plot_errors(result)  # pyplot in use: a pyplot figure, shown in the user's backend
+    assert ax.figure.number in plt.get_fignums()
+    plt.close(ax.figure)

@@ -22,10 +22,13 @@ OUTLIER = "#b0003a"
 FIGSIZE = (5.6, 3.4)  # inches; 560 x 340 pixels at the report's 100 dpi
 
 
-def new_axes(figsize=FIGSIZE):
-    """Axes on a new figure (pyplot's when pyplot is in use, else an Agg ``Figure``)."""
+def new_axes(figsize=FIGSIZE, pyplot=None):
+    """Axes on a new figure: pyplot's where ``pyplot`` (default: when pyplot is in use), else
+    a plain ``Figure`` on the Agg canvas."""
     import matplotlib  # noqa: F401  (fails here, and only here, when matplotlib is missing)
-    if "matplotlib.pyplot" in sys.modules:
+    if pyplot is None:
+        pyplot = "matplotlib.pyplot" in sys.modules
+    if pyplot:
         import matplotlib.pyplot as plt
         _, ax = plt.subplots(figsize=figsize, layout="constrained")
         return ax
@@ -77,8 +80,8 @@ def plot_errors(result, holdout=None, ax=None):
                     mfc="white")
     out = np.asarray(result.outliers, dtype=int)
     if len(out):
-        ax.plot(out + 1, _positive(e["fit_after"][out] * 1e3), "o", ms=9, mfc="none", mec=OUTLIER,
-                mew=1.3, label="outlier")
+        ax.plot(out + 1, _positive(e["fit_after"][out] * 1e3), "o", ms=2.6 * ms, mfc="none", mec=OUTLIER,
+                mew=1.0, label="outlier")
     ax.set_yscale("log")
     ax.set_ylabel("position error (mm)")
     _pose_axis(ax, n_fit, n_held)
@@ -203,7 +206,7 @@ def png_bytes(ax, dpi=100) -> bytes:
     fig.savefig(buf, format="png", dpi=dpi, metadata={"Software": None})
     if "matplotlib.pyplot" in sys.modules:
         import matplotlib.pyplot as plt
-        plt.close(fig)
+        plt.close(fig)  # a no-op for a figure pyplot does not manage
     return buf.getvalue()
 
 

@@ -378,24 +378,24 @@ def _pictures(result, holdout, data):
     specs = [("Position error per pose",
               "Distance from the measured point to the model's, nominal (orange) and calibrated (blue) "
               "model; fit poses filled, held-out poses hollow; log scale.",
-              lambda: _plot.plot_errors(result, holdout)),
+              lambda ax: _plot.plot_errors(result, holdout, ax)),
              ("Error histogram", "The same errors as distributions, log-spaced bins.",
-              lambda: _plot.plot_histogram(result, holdout))]
+              lambda ax: _plot.plot_histogram(result, holdout, ax))]
     if data is not None:
         specs.append(("Position residuals per axis",
                       "Calibrated model minus measured point, x, y and z of the measurement frame.",
-                      lambda: _plot.plot_residuals(result, data, holdout)))
+                      lambda ax: _plot.plot_residuals(result, data, holdout, ax)))
         if data.n_rotation:
             specs.append(("Orientation residuals per axis",
                           "Rotation vector of R_model R_measured^T, per axis, degrees.",
-                          lambda: _plot.plot_residuals(result, data, holdout, orientation=True)))
+                          lambda ax: _plot.plot_residuals(result, data, holdout, ax, orientation=True)))
     specs.append(("Singular values", "Column-scaled identification Jacobian of the identified "
                   "parameters; a value far below the others is a direction the poses hardly see.",
-                  lambda: _plot.plot_singular_values(result)))
+                  lambda ax: _plot.plot_singular_values(result, ax)))
     pics, failed = [], []
     for title, caption, draw in specs:
         try:
-            png = _plot.png_bytes(draw())
+            png = _plot.png_bytes(draw(_plot.new_axes(pyplot=False)))
         except ImportError as exc:
             return [], [f"The pictures could not be drawn ({_e(type(exc).__name__)}: {_e(exc)}); "
                         "install matplotlib (<code>pip install 'kinecal[plot]'</code>). "
