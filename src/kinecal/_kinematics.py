@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ._errors import InputError
-from ._transforms import matrix_from_axis_angle
+from ._transforms import matrix_from_axis_angle, skew
 
 _Z = np.array([0.0, 0.0, 1.0])
 
@@ -55,45 +55,115 @@ def _frame_to_z(u):
     return matrix_from_axis_angle(k / s, np.arctan2(s, u @ _Z))
 
 
-def compile_chain(robot) -> _Compiled:
-    from ._model import Motion, element_matrix
+@dataclass(frozen=True)
+class _Structure:
+    """What a chain's compiled form takes from its structure alone (not its values)."""
 
+    rot: np.ndarray        # (E,) bool: rotation element
+    axes: np.ndarray       # (E, 3) the elements' axes as given
+    skews: np.ndarray      # (E, 3, 3) [u]x of each axis (rotation elements' Rodrigues)
+    driven: tuple          # (E,) the driving joint of each element, -1 for a constant
+    unfold: tuple          # (n,) arrays (4, 4): P_j^T of each joint (see module docstring)
+    fold: tuple            # (n,) arrays (4, 4): P_j
+
+
+_STRUCTURES: dict = {}
+
+
+def _structure(elements) -> _Structure:
+    """The structure of a chain, computed once per distinct chain and kept."""
+    from ._model import Motion
+    key = tuple((e.motion is Motion.ROTATION, tuple(e.axis), e.joint) for e in elements)
+    st = _STRUCTURES.get(key)
+    if st is None:
+        rot = np.array([k[0] for k in key], dtype=bool)
+        axes = np.array([k[1] for k in key], dtype=float).reshape(-1, 3)
+        fold, unfold = [], []
+        for e in elements:
+            if e.joint >= 0:
+                P = np.eye(4)
+                P[:3, :3] = _frame_to_z(e.axis)
+                fold.append(P)
+                unfold.append(P.T.copy())
+        st = _Structure(rot, axes, skew(axes), tuple(k[2] for k in key), tuple(unfold), tuple(fold))
+        if len(_STRUCTURES) > 64:  # a bound, not a cache policy: chains are few
+            _STRUCTURES.clear()
+        _STRUCTURES[key] = st
+    return st
+
+
+def _element_matrices(st: _Structure, values) -> np.ndarray:
+    """The 4x4 transforms of all elements at ``values`` (shape (E,)), shape (E, 4, 4)."""
+    E = len(values)
+    T = np.zeros((E, 4, 4))
+    T[:, 3, 3] = 1.0
+    s = np.sin(values)[:, None, None]
+    c = np.cos(values)[:, None, None]
+    K = st.skews
+    R = np.eye(3) + s * K + (1.0 - c) * (K @ K)  # Rodrigues, as matrix_from_axis_angle
+    T[:, :3, :3] = np.where(st.rot[:, None, None], R, np.eye(3))
+    T[:, :3, 3] = np.where(st.rot[:, None], 0.0, st.axes * values[:, None])
+    return T
+
+
+def compile_chain(robot, values=None) -> _Compiled:
+    """The segments of ``robot``'s chain (module docstring), at its parameter values or at
+    ``values`` (shape (E,), in ``robot.param_names`` order) with the same structure."""
     elements = robot.elements
-    n = robot.n_joints
-    seg_const, seg_elems, seg_axes, seg_origins = [], [], [], []
-    joint_rot = np.zeros(n, dtype=bool)
-    joint_offset = np.zeros(n)
-    unfold = []
-    P_prev_T = np.eye(4)  # P_s^T of the joint that opened this segment
-    acc = P_prev_T.copy()
-    idx, axes, origins = [], [], []
-    for k, e in enumerate(elements):
-        u = np.asarray(e.axis, dtype=float)
-        idx.append(k)
-        axes.append(acc[:3, :3] @ u)
-        origins.append(acc[:3, 3].copy())
-        if e.joint >= 0:
-            j = e.joint
-            P = np.eye(4)
-            P[:3, :3] = _frame_to_z(u)
-            seg_const.append(acc @ P)
-            joint_rot[j] = e.motion is Motion.ROTATION
-            joint_offset[j] = e.value
-            seg_elems.append(np.array(idx))
-            seg_axes.append(np.array(axes))
-            seg_origins.append(np.array(origins))
-            idx, axes, origins = [], [], []
-            acc = P.T.copy()
-            unfold.append(P.T.copy())
+    st = _structure(elements)
+    vals = np.array([e.value for e in elements], dtype=float) if values is None \
+        else np.asarray(values, dtype=float)
+    mats = _element_matrices(st, vals)
+    E = len(elements)
+    prefix = np.empty((E, 4, 4))  # the folded-segment frame each element acts in
+    seg_const, bounds = [], [0]
+    acc = np.eye(4)
+    for k, j in enumerate(st.driven):
+        prefix[k] = acc
+        if j >= 0:
+            seg_const.append(acc @ st.fold[j])
+            bounds.append(k + 1)
+            acc = st.unfold[j]
         else:
-            acc = acc @ element_matrix(e, e.value)
+            acc = acc @ mats[k]
     seg_const.append(acc)
-    seg_elems.append(np.array(idx, dtype=int))
-    seg_axes.append(np.array(axes).reshape(-1, 3))
-    seg_origins.append(np.array(origins).reshape(-1, 3))
-    return _Compiled(tuple(seg_const), joint_rot, joint_offset, tuple(seg_elems),
-                     tuple(seg_axes), tuple(seg_origins),
-                     np.array([e.motion is Motion.ROTATION for e in elements]), tuple(unfold))
+    bounds.append(E)
+    axes = np.einsum("kij,kj->ki", prefix[:, :3, :3], st.axes)
+    origins = prefix[:, :3, 3]
+    ids = np.arange(E)
+    seg_elems = tuple(ids[a:b] for a, b in zip(bounds[:-1], bounds[1:]))
+    seg_axes = tuple(axes[a:b] for a, b in zip(bounds[:-1], bounds[1:]))
+    seg_origins = tuple(origins[a:b] for a, b in zip(bounds[:-1], bounds[1:]))
+    driven = np.array(st.driven)
+    joint_elem = np.flatnonzero(driven >= 0)
+    joint_rot = st.rot[joint_elem].copy()
+    joint_offset = vals[joint_elem].copy()
+    return _Compiled(tuple(seg_const), joint_rot, joint_offset, seg_elems, seg_axes, seg_origins,
+                     st.rot, st.unfold)
+
+
+class _Rebound:
+    """A robot's chain at other parameter values, for the solver's inner loop.
+
+    Has what forward kinematics and the identification Jacobian read (``name``,
+    ``n_joints``, ``elements`` for their count, ``_compiled``) and nothing else: no
+    validation, no new elements. ``Robot.with_params`` makes the real robot.
+    """
+
+    __slots__ = ("name", "n_joints", "elements", "_compiled")
+
+    def __init__(self, robot, values):
+        self.name = robot.name
+        self.n_joints = robot.n_joints
+        self.elements = robot.elements
+        self._compiled = compile_chain(robot, values)
+
+
+def rebind(robot, values):
+    """``robot``'s chain at the parameter vector ``values`` (shape (E,)), cheaply; see
+    :class:`_Rebound`. Forward kinematics and Jacobians of it equal those of
+    ``robot.with_params(values)``."""
+    return _Rebound(robot, values)
 
 
 def check_joints(robot, q, *, name="q"):
@@ -232,20 +302,27 @@ def identification_jacobian(robot, q, *, orientation=True):
     comp = robot._compiled
     M = q.shape[0]
     E = len(robot.elements)
-    W = np.empty((M, E, 3))
-    O = np.empty((M, E, 3))
+    # world axes and origins of every element, coordinate axis second: (M, 3, E)
+    W = np.empty((M, 3, E))
+    O = np.empty((M, 3, E))
 
     def visit(s, R, p):
         ids = comp.seg_elems[s]
         if len(ids):
-            W[:, ids] = np.einsum("mij,kj->mki", R, comp.seg_axes[s])
-            O[:, ids] = np.einsum("mij,kj->mki", R, comp.seg_origins[s]) + p[:, None, :]
+            sl = slice(ids[0], ids[-1] + 1)  # a segment's elements are contiguous
+            W[:, :, sl] = R @ comp.seg_axes[s].T
+            O[:, :, sl] = R @ comp.seg_origins[s].T + p[:, :, None]
 
     R, p = _walk(robot, q, visit)
     rot = comp.elem_rot
-    J = np.zeros((M, 6 if orientation else 3, E))
-    Jp = np.where(rot[None, :, None], np.cross(W, p[:, None, :] - O), W)  # (M, E, 3)
-    J[:, :3] = np.swapaxes(Jp, 1, 2)
+    J = np.empty((M, 6 if orientation else 3, E))
+    J[:, :3] = W
+    # rotation columns: w x (p - o)
+    Wr = W[:, :, rot]
+    D = p[:, :, None] - O[:, :, rot]
+    J[:, 0, rot] = Wr[:, 1] * D[:, 2] - Wr[:, 2] * D[:, 1]
+    J[:, 1, rot] = Wr[:, 2] * D[:, 0] - Wr[:, 0] * D[:, 2]
+    J[:, 2, rot] = Wr[:, 0] * D[:, 1] - Wr[:, 1] * D[:, 0]
     if orientation:
-        J[:, 3:] = np.swapaxes(W * rot[None, :, None], 1, 2)
+        J[:, 3:] = W * rot
     return _pack(R, p, False), J
