@@ -29,13 +29,13 @@ from pathlib import Path
 import numpy as np
 
 import kinecal
-from kinecal._errormodels import ERROR_MODELS, candidate_parameters
+from kinecal._errormodels import candidate_parameters, dh_from_chain
 from kinecal._transforms import matrix_from_rpy
 
 ROOT = Path(__file__).resolve().parents[1]
 REAL = ROOT.parent / "shared" / "data" / "real"
 XYZ = {"x": "x1", "y": "y1", "z": "z1"}
-MODELS = ("registration", "joint-offsets", "full")
+MODELS = ("registration", "joint-offsets", "full", "full, DH/Hayati")
 
 # FIGAROH, shared/data/real/README.md: {data set: {model: (training, held-out)}}
 FIGAROH = {
@@ -87,15 +87,17 @@ def rms_mm(robot, data):
 def run():
     rows = []
     for name, robot, train, held in data_sets():
+        dh = dh_from_chain(robot)  # the same kinematics as a standard-DH (Hayati) table
         for model in MODELS:
             t0 = time.perf_counter()
-            res = kinecal.calibrate(robot, train, free=candidate_parameters(robot, model))
+            r, m = (dh, "full") if model.endswith("DH/Hayati") else (robot, model)
+            res = kinecal.calibrate(r, train, free=candidate_parameters(r, m))
             ev = kinecal.evaluate(res.robot, train)
             row = {"data": name, "model": model, "n": len(train), "params": res.rank,
                    "train_mm": ev["rms_mm"], "held_mm": rms_mm(res.robot, held) if held is not None else None,
                    "n_held": len(held) if held is not None else None,
-                   "deg": ev.get("mean_deg"), "figaroh": FIGAROH[name][model],
-                   "figaroh_params": FIGAROH_PARAMS.get(name, {}).get(model),
+                   "deg": ev.get("mean_deg"), "figaroh": FIGAROH[name][m],
+                   "figaroh_params": FIGAROH_PARAMS.get(name, {}).get(m),
                    "identified": res.identified, "seconds": time.perf_counter() - t0,
                    "success": res.success}
             rows.append(row)
@@ -105,8 +107,8 @@ def run():
     return rows
 
 
-def _f(v):
-    return "-" if v is None else f"{v:.2f}"
+def _f(v, digits=2):
+    return "-" if v is None else f"{v:.{digits}f}"
 
 
 def table(rows) -> str:
@@ -116,8 +118,8 @@ def table(rows) -> str:
     for r in rows:
         fp = r["figaroh_params"]
         lines.append(f"| {r['data']} | {r['model']} | {r['n']} | {r['params']}"
-                     f" ({fp if fp is not None else '-'}) | {_f(r['train_mm'])} ({_f(r['figaroh'][0])}) | "
-                     + (f"{_f(r['held_mm'])} ({_f(r['figaroh'][1])}), {r['n_held']} rows |"
+                     f" ({fp if fp is not None else '-'}) | {_f(r['train_mm'], 3)} ({_f(r['figaroh'][0])}) | "
+                     + (f"{_f(r['held_mm'], 3)} ({_f(r['figaroh'][1])}), {r['n_held']} rows |"
                         if r["held_mm"] is not None else "- |"))
     return "\n".join(lines)
 

@@ -141,3 +141,108 @@ def _row_order(data):
         if i in rot_index:
             order += [rot_index[i], rot_index[i] + 1, rot_index[i] + 2]
     return np.array(order)
+
+
+# -- the DH/Hayati re-parametrisation of a chain ------------------------------------------------
+PARALLEL_TOL = 1e-9  # |z_{i-1} x z_i| below this: parallel axes (no unique common normal)
+
+
+def _common_normal(p1, z1, p2, z2, x_prev):
+    """The DH ``x`` axis from line ``(p1, z1)`` to line ``(p2, z2)`` and the foot of the
+    common normal on each line (for parallel lines: the foot of the perpendicular from
+    ``p1``; for coincident lines: ``x_prev`` and ``p1``)."""
+    n = np.cross(z1, z2)
+    s = np.linalg.norm(n)
+    if s > PARALLEL_TOL:
+        x = n / s
+        # p1 + t z1 + a x = p2 + u z2: solve for t, a, u
+        t, a, u = np.linalg.solve(np.column_stack([z1, x, -z2]), p2 - p1)
+        return x, p1 + t * z1, p2 + u * z2
+    w = (p2 - p1) - ((p2 - p1) @ z1) * z1
+    if np.linalg.norm(w) > PARALLEL_TOL:
+        return w / np.linalg.norm(w), p1, p1 + w
+    return x_prev, p1, p1
+
+
+def joint_axes(robot, q=None):
+    """Each joint's axis at the configuration ``q`` (default zero), in the measurement frame.
+
+    Returns
+    -------
+    P : array, shape (n, 3), a point of each axis (the origin of the frame it acts in)
+    Z : array, shape (n, 3), its unit direction, signed as the joint's motion
+    """
+    from ._model import element_matrix
+    q = np.zeros(robot.n_joints) if q is None else np.asarray(q, dtype=float)
+    P = np.zeros((robot.n_joints, 3))
+    Z = np.zeros((robot.n_joints, 3))
+    acc = np.eye(4)
+    for e in robot.elements:
+        if e.joint >= 0:
+            P[e.joint] = acc[:3, 3]
+            Z[e.joint] = acc[:3, :3] @ np.asarray(e.axis, dtype=float)
+            acc = acc @ element_matrix(e, e.value + q[e.joint])
+        else:
+            acc = acc @ element_matrix(e, e.value)
+    return P, Z
+
+
+def dh_from_chain(robot, *, name=None):
+    """The standard-DH robot (with Hayati's ``beta`` for parallel consecutive axes) that has
+    the same forward kinematics as a chain robot (a URDF's, say), base and tool included.
+
+    DH frame ``k`` (``k = 0 .. n-1``) has its ``z`` on joint ``k+1``'s axis at the zero
+    configuration, signed as the joint's motion, its ``x`` on the common normal from axis
+    ``k`` to axis ``k+1`` and its origin at that normal's foot (frame 0: the normal to axis
+    2; parallel axes: the perpendicular from the previous origin, so ``d = 0``). The base is
+    frame 0 in the measurement frame, the last DH frame is frame ``n-1`` (``A_n`` the last
+    joint's motion alone) and the tool what is left. Every chain of revolute and prismatic
+    joints has such a table; the result is checked against the chain's kinematics.
+
+    Returns
+    -------
+    Robot, ``Convention.STANDARD``, the same joint names, types and limits
+    """
+    from ._kinematics import forward_kinematics
+    from ._model import dh_robot
+    n = robot.n_joints
+    P, Z = joint_axes(robot)
+    T0 = forward_kinematics(robot, np.zeros(n))
+
+    def frame(x, z, o):
+        F = np.eye(4)
+        F[:3, 0], F[:3, 1], F[:3, 2], F[:3, 3] = x, np.cross(z, x), z, o
+        return F
+
+    if n > 1:
+        x, o, _ = _common_normal(P[0], Z[0], P[1], Z[1], _perp(Z[0]))
+    else:
+        x, o = _perp(Z[0]), P[0]
+    F = [frame(x, Z[0], o)]
+    for k in range(1, n):
+        x, _, o = _common_normal(o, Z[k - 1], P[k], Z[k], x)
+        F.append(frame(x, Z[k], o))
+    F.append(F[-1])
+    rows = []
+    for k in range(n):
+        A = np.linalg.inv(F[k]) @ F[k + 1]
+        th = float(np.arctan2(A[1, 0], A[0, 0]))
+        rows.append({"theta": th, "d": float(A[2, 3]),
+                     "a": float(A[0, 3] * np.cos(th) + A[1, 3] * np.sin(th)),
+                     "alpha": float(np.arctan2(A[2, 1], A[2, 2])), "beta": 0.0})
+    out = dh_robot(rows, "standard", name=name or f"{robot.name}-dh", joint_types=robot.joint_types,
+                   limits=robot.limits, base=F[0], tool=np.linalg.inv(F[-1]) @ T0,
+                   joint_names=robot.joint_names, meta={**robot.meta, "reparametrised_from": robot.name})
+    Q = np.random.default_rng(0).uniform(-1.0, 1.0, (8, n))  # a self-check at recorded draws
+    err = float(np.abs(forward_kinematics(out, Q) - forward_kinematics(robot, Q)).max())
+    if not err < 1e-9:
+        raise InputError(f"robot {robot.name!r}: the DH table does not reproduce the chain "
+                         f"(differs by {err:.3g}); keep the chain's own parameters")
+    return out
+
+
+def _perp(z):
+    """A unit vector perpendicular to the unit vector ``z``."""
+    e = np.eye(3)[int(np.argmin(np.abs(z)))]
+    v = e - (e @ z) * z
+    return v / np.linalg.norm(v)
