@@ -58,6 +58,8 @@ def main(argv=None) -> int:
             return 2
         from ._validate import cli_session  # warnings as `warning:` lines; inputs never written
         with cli_session():
+            from ._validate import cli_session  # warnings as `warning:` lines, inputs never written
+        with cli_session():
             return int(args.func(args) or 0)
     except SystemExit as exc:  # --help and --version end here: a status, not an exception
         return exc.code if isinstance(exc.code, int) else 0
