@@ -271,3 +271,12 @@ def test_cli_export_errors(tmp_path, capsys):
     assert main(["export", "ur5e", "--format", "step", "--out", str(out)]) == 2
     assert "invalid choice" in capsys.readouterr().err
     assert not out.exists()
+
+
+def test_load_robot_reads_ur_kinematics(real_data):
+    f = real_data / "ur-description-kinematics" / "ur5e_default_kinematics.yaml"
+    robot = kinecal.load_robot(f)
+    assert robot.joint_names[0] == "shoulder_pan_joint"
+    q = kinecal.random_configurations(robot, 20, np.random.default_rng(0))
+    assert max_diff(kinecal.forward_kinematics(robot, q),
+                    kinecal.forward_kinematics(robot_from_ur_kinematics(f), q)) == 0.0

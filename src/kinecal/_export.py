@@ -114,7 +114,8 @@ def robot_from_ur_kinematics(data, *, source="ur-kinematics", name=None) -> Robo
                                    JointType.REVOLUTE, j)
     elements += frame_elements("tool")
     lim = [[-2 * math.pi, 2 * math.pi]] * 2 + [[-math.pi, math.pi]] + [[-2 * math.pi, 2 * math.pi]] * 3
-    return Robot(name=name or "ur", convention=Convention.CHAIN, elements=tuple(elements),
+    from pathlib import Path
+    return Robot(name=name or Path(source).stem, convention=Convention.CHAIN, elements=tuple(elements),
                  joint_names=UR_JOINT_NAMES, joint_types=(JointType.REVOLUTE,) * 6,
                  limits=np.array(lim), meta={"source": source})
 
