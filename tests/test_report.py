@@ -281,3 +281,14 @@ def test_report_leaves_pyplot_alone(seed_case):
     ax = _plot.plot_errors(result)  # pyplot in use: a pyplot figure, shown in the user's backend
     assert ax.figure.number in plt.get_fignums()
     plt.close(ax.figure)
+
+
+def test_a_held_parameter_moved_by_the_registration_says_so(seed_case):
+    import dataclasses
+    result, fit_data, _ = seed_case
+    held = next(n for n in result.robot.param_names if n not in result.identified)
+    moved = dataclasses.replace(result, corrections={**result.corrections, held: 0.25},
+                                registration="base and tool point from closed-form registration")
+    rows = dict(re.findall(r"<td><code>([^<]+)</code></td>(.*?)</tr>", _section(render_report(moved), "parameters")))
+    assert "value set by the starting registration" in rows[held]
+    assert not any("registration" in rows[n] for n in result.identified)

@@ -196,6 +196,9 @@ def _parameter_section(result):
         ident = name in result.identified
         se = result.std_errors.get(name) if ident else None
         status = "identified" if ident else "held: " + _e(result.unidentifiable.get(name, "fixed"))
+        if not ident and result.corrections[name] != 0.0:
+            # only the closed-form start moves a held parameter (a base or tool angle re-expressed)
+            status += "; value set by the starting registration" if result.registration else "; value changed"
         rows.append(([f"<code>{_e(name)}</code>", _unit(robot, name), _num(nominal.param(name) * s),
                       _num(robot.param(name) * s), _num(result.corrections[name] * s),
                       _num(se * s if se is not None else None), status], "" if ident else "held"))
