@@ -124,15 +124,54 @@ def table(rows) -> str:
     return "\n".join(lines)
 
 
+PRIOR_GRID_M = (5e-5, 1e-4, 2e-4, 5e-4, 1e-3)  # prior sigmas tried (lengths; angles: / 0.1 m)
+
+
+def variants():
+    """TIAGo's full model, three variants that were tried and are not kinecal's default:
+    the identifiable set taken at the registered model instead of the nominal one, pruning
+    by PRESS, and a Gaussian prior whose width is chosen by leave-one-out on the training
+    session. Each is decided on the training session alone; the held-out RMSE is reported."""
+    from kinecal._errormodels import select_by_press
+    from kinecal._identify import register_frames
+    name, robot, train, held = data_sets()[0]
+    free = candidate_parameters(robot, "full")
+    out = []
+    reg = register_frames(robot, train)
+    res = kinecal.calibrate(reg, train, free=candidate_parameters(reg, "full"))
+    out.append(("structure at the registered model", res))
+    res, _ = select_by_press(robot, train, "full")
+    out.append(("pruned by PRESS (training leave-one-out)", res))
+    loo = {}
+    for s in PRIOR_GRID_M:
+        kw = dict(free=free, prior_sigma_length=s, prior_sigma_angle=s / 0.1)
+        loo[s] = kinecal.cross_validate(robot, train, k=len(train), rng=0, **kw)["rms_mm"]
+    best = min(loo, key=loo.get)
+    res = kinecal.calibrate(robot, train, free=free, prior_sigma_length=best, prior_sigma_angle=best / 0.1)
+    out.append((f"prior {best * 1e3:g} mm / {best / 0.1 * 1e3:g} mrad (training leave-one-out: "
+                + ", ".join(f"{k * 1e3:g} mm {v:.3f}" for k, v in loo.items()) + ")", res))
+    lines = ["| TIAGo full, variant | params identified | training RMSE mm | held-out RMSE mm |",
+             "|---|---|---|---|"]
+    for label, res in out:
+        lines.append(f"| {label} | {res.rank} | {kinecal.evaluate(res.robot, train)['rms_mm']:.3f} | "
+                     f"{rms_mm(res.robot, held):.3f} |")
+    return "\n".join(lines)
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--markdown", action="store_true", help="also print the identified names")
+    ap.add_argument("--variants", action="store_true",
+                    help="also TIAGo's full-model variants (about a minute)")
     args = ap.parse_args(argv)
     rows = run()
     print(table(rows))
     ur = [r for r in rows if r["deg"] is not None]
     for r in ur:
         print(f"\n{r['data']} {r['model']}: mean orientation error {r['deg']:.3f} deg (training)")
+    if args.variants:
+        print()
+        print(variants())
     if args.markdown:
         for r in rows:
             print(f"\n{r['data']}, {r['model']}: {', '.join(r['identified'])}")
