@@ -10,6 +10,7 @@ import kinecal
 from kinecal._cli import main
 from kinecal._compensate import compensate, joint_jacobian, read_targets, solve_ik
 from kinecal._transforms import matrix_from_rotvec, rotvec_from_matrix
+from kinecal._urdf import origin_matrix
 
 TILT = math.radians(0.01)
 
@@ -232,3 +233,22 @@ def test_cli_compensate_errors(tmp_path, capsys):
     assert main(["compensate", "--model", str(tmp_path / "cal.yaml"), "--nominal", "kuka-iiwa14",
                  str(tmp_path / "q.csv"), "--out", str(tmp_path / "o2.csv")]) == 2
     assert "7 joints" in capsys.readouterr().err
+
+
+def test_cli_nominal_frames(tmp_path, capsys):
+    """A calibration in a tracker's frame: --nominal-frames compares in the robot's own."""
+    rng = np.random.default_rng(8)
+    nominal = kinecal.load_robot("ur5e")
+    chain = kinecal.random_robot(nominal, rng)
+    tracker = chain.with_frame("base", origin_matrix([2.0, 1.0, 0.5], [0.1, 0.2, 1.0]))
+    kinecal.save_robot(tracker, tmp_path / "cal.yaml")
+    q = np.array([[0.3, -1.2, 1.4, -1.0, 1.2, 0.4]])
+    _write(tmp_path / "q.csv", [f"q{i}" for i in range(1, 7)], q)
+    out = tmp_path / "out.csv"
+    assert main(["compensate", "--model", str(tmp_path / "cal.yaml"), "--nominal", "ur5e",
+                 str(tmp_path / "q.csv"), "--out", str(out)]) == 0
+    assert _read_out(out)[1][0][8] != "converged"   # two metres apart: not the same frame
+    assert main(["compensate", "--model", str(tmp_path / "cal.yaml"), "--nominal", "ur5e",
+                 str(tmp_path / "q.csv"), "--out", str(out), "--nominal-frames"]) == 0
+    qc = np.array([[float(v) for v in _read_out(out)[1][0][:6]]])
+    assert np.allclose(qc, compensate(chain, nominal, q).q, atol=1e-10)

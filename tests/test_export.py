@@ -12,7 +12,8 @@ import kinecal
 from kinecal._cli import main
 from kinecal._export import (UR_KINEMATICS_KEYS, export_text, mounting_from_robot,
                              robot_from_ur_kinematics)
-from kinecal._ur import ur_robot
+from kinecal._ur import read_ur_conf, ur_robot
+from kinecal._urdf import origin_matrix
 
 TYPES = ("ur3", "ur3e", "ur5", "ur5e", "ur10", "ur10e", "ur16e", "ur20", "ur30")
 
@@ -198,7 +199,7 @@ def test_export_mounting_reproduces_the_factory_file(real_data, tmp_path):
     pend = real_data / "ur5e-pendant"
     robot = ur_robot(pend / "urcontrol.conf", pend / "calibration.conf")
     deltas = mounting_from_robot(robot, pend / "urcontrol.conf")
-    sec = kinecal._ur.read_ur_conf(pend / "calibration.conf")["mounting"]
+    sec = read_ur_conf(pend / "calibration.conf")["mounting"]
     for k, v in deltas.items():
         ref = np.array(sec[k])
         if k == "delta_theta":
@@ -230,10 +231,10 @@ def test_export_mounting_of_a_hayati_calibration_against_a_builtin(tmp_path):
 
 def test_export_mounting_refusals():
     nominal = kinecal.load_robot("ur5e")
-    moved = nominal.with_frame("base", kinecal._urdf.origin_matrix([0.1, 0, 0], [0, 0, 0]))
+    moved = nominal.with_frame("base", origin_matrix([0.1, 0, 0], [0, 0, 0]))
     with pytest.raises(kinecal.InputError, match="base frame moves joint 1's axis"):
         mounting_from_robot(moved, nominal)
-    tilted = nominal.with_frame("tool", kinecal._urdf.origin_matrix([0, 0.01, 0], [0, 0, 0]))
+    tilted = nominal.with_frame("tool", origin_matrix([0, 0.01, 0], [0, 0, 0]))
     with pytest.raises(kinecal.InputError, match="not in DH form"):
         mounting_from_robot(tilted, nominal)
     with pytest.raises(kinecal.InputError, match="needs --nominal"):

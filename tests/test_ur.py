@@ -151,6 +151,18 @@ def test_loader_reads_the_pendant_layout(pendant):
     assert data.position[0] == pytest.approx([-0.20516, -0.22039, 0.62803])
 
 
+def test_loader_unit_options_for_a_pendant_file_without_units(pendant, tmp_path):
+    text = (pendant / "joint-eef-data.csv").read_text()
+    head, rest = text.split("\n", 1)
+    bare = tmp_path / "bare.csv"
+    bare.write_text(head.replace(" (°)", "").replace(" (mm)", "").replace(" (rad)", "") + "\n" + rest)
+    robot = kinecal.load_robot("ur5e")
+    a = kinecal.read_measurements(pendant / "joint-eef-data.csv", robot)
+    b = kinecal.read_measurements(bare, robot, length_unit="mm", joint_unit="deg")
+    assert np.array_equal(a.q, b.q) and np.array_equal(a.position, b.position)
+    assert np.array_equal(a.rotation, b.rotation)
+
+
 def test_import_reproduces_the_pendant(pendant):
     nominal = kinecal.load_robot("ur5e")
     robot = ur_robot(pendant / "urcontrol.conf", pendant / "calibration.conf")
