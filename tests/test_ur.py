@@ -1,13 +1,17 @@
 """Universal Robots in: controller files, the exact Hayati conversion, the real UR5e."""
 
+import json
 import math
 import warnings
 
 import numpy as np
 import pytest
+import yaml
 
 import kinecal
 from kinecal._cli import main
+from kinecal._robotfile import robot_from_dict
+from kinecal._transforms import matrix_from_rotvec
 from kinecal._ur import (check_same_fk, dh_from_hayati, hayati_from_dh, pendant_sigmas, read_ur_conf,
                          ur_dh_from_conf, ur_robot)
 
@@ -52,14 +56,14 @@ def test_dh_needs_six_numbers(tmp_path):
         ur_dh_from_conf(f)
     g = tmp_path / "calibration.conf"
     g.write_text("[other]\nx = 1\n")
-    f.write_text("[DH]\na = [0]*6\n".replace("[0]*6", "[0,0,0,0,0,0]") + "d = [0,0,0,0,0,0]\nalpha = [0,0,0,0,0,0]\n")
+    f.write_text("[DH]\na = [0,0,0,0,0,0]\nd = [0,0,0,0,0,0]\nalpha = [0,0,0,0,0,0]\n")
     with pytest.raises(kinecal.InputError, match=r"calibration.conf: no \[mounting\] section"):
         ur_dh_from_conf(f, g)
 
 
 def test_shared_files_read_as_the_controller_writes_them(pendant):
     dh = ur_dh_from_conf(pendant / "urcontrol.conf", pendant / "calibration.conf")
-    assert dh["d"][1] == pytest.approx(-204.077105406530421 + 0.0)
+    assert dh["d"][1] == pytest.approx(-204.077105406530421)
     assert dh["d"][2] == pytest.approx(203.392323630684871)
     assert dh["nominal"]["a"][1] == -0.425
     assert dh["joint_direction"] == [1, 1, -1, 1, 1, 1]
@@ -79,7 +83,7 @@ def test_import_is_exact_and_well_conditioned(pendant):
     assert [i for i, r in enumerate(rows, 1) if r["beta"] != 0] == [2, 3]
     # written and read back: the same robot
     text = kinecal.dumps_robot(robot)
-    back = kinecal._robotfile.robot_from_dict(__import__("yaml").safe_load(text))
+    back = robot_from_dict(yaml.safe_load(text))
     assert fk_difference(robot, back, q)[0] < 1e-12
     with pytest.raises(kinecal.InputError, match="d2 = -204.*beta"):
         kinecal.dumps_robot(raw)
@@ -100,7 +104,7 @@ def _random_parallel_robot(rng):
     rows[1]["alpha"] = rng.uniform(-1, 1) * math.radians(0.5)
     rows[2]["alpha"] = rng.uniform(-1, 1) * math.radians(0.5)
     B = np.eye(4)
-    B[:3, :3] = kinecal._transforms.matrix_from_rotvec(rng.normal(0, 0.3, 3))
+    B[:3, :3] = matrix_from_rotvec(rng.normal(0, 0.3, 3))
     B[:3, 3] = rng.normal(0, 0.5, 3)
     return kinecal.dh_robot(rows, base=B, tool=np.linalg.inv(B), limits=[[-math.pi, math.pi]] * 6)
 
@@ -214,7 +218,7 @@ def test_cli_import_ur_writes_a_readable_robot(pendant, tmp_path, capsys):
     out = tmp_path / "ur5e.yaml"
     assert main(["import-ur", str(pendant / "calibration.conf"), "--urcontrol",
                  str(pendant / "urcontrol.conf"), "--out", str(out), "--json"]) == 0
-    info = __import__("json").loads(capsys.readouterr().out)
+    info = json.loads(capsys.readouterr().out)
     assert info["max_abs_d_written_m"] < 1.0 < info["max_abs_d_controller_m"]
     assert info["fk_difference_m"] < FK_TOL
     robot = kinecal.load_robot(out)
