@@ -149,19 +149,18 @@ def _summary_section(result, errs, holdout):
     if holdout is not None:
         groups.append(("held out", errs["held_before"], errs["held_after"], errs["held_before_ang"],
                        errs["held_after_ang"]))
+
+    def row(label, before, after, scale):
+        b, a = error_stats(before), error_stats(after)
+        red = 100.0 * (1.0 - a["mean"] / b["mean"]) if b["mean"] > 0 else np.nan
+        return [label, str(b["n"]), *(_num(b[k] * scale) for k in ("mean", "rms", "max")),
+                *(_num(a[k] * scale) for k in ("mean", "rms", "max")), _num(red, 2) + " %"]
+
     rows = []
     for label, eb, ea, ab, aa in groups:
-        b, a = error_stats(eb), error_stats(ea)
-        red = 100.0 * (1.0 - a["mean"] / b["mean"]) if b["mean"] > 0 else np.nan
-        rows.append([f"{label} poses, position (mm)", str(b["n"]),
-                     *(_num(b[k] * MM) for k in ("mean", "rms", "max")),
-                     *(_num(a[k] * MM) for k in ("mean", "rms", "max")), _num(red, 2) + " %"])
+        rows.append(row(f"{label} poses, position (mm)", eb, ea, MM))
         if np.any(np.isfinite(aa)):
-            b, a = error_stats(ab), error_stats(aa)
-            red = 100.0 * (1.0 - a["mean"] / b["mean"]) if b["mean"] > 0 else np.nan
-            rows.append([f"{label} poses, orientation (deg)", str(b["n"]),
-                         *(_num(b[k] * DEG) for k in ("mean", "rms", "max")),
-                         *(_num(a[k] * DEG) for k in ("mean", "rms", "max")), _num(red, 2) + " %"])
+            rows.append(row(f"{label} poses, orientation (deg)", ab, aa, DEG))
     table = _table(["", "poses", "before mean", "before rms", "before max", "after mean", "after rms",
                     "after max", "mean reduced by"], rows, "numbers summary")
     robot = result.robot
@@ -284,11 +283,11 @@ def _outlier_section(result, data, errs):
     out = list(result.outliers)
     if not out:
         return ('<section id="outliers"><h2>Outliers</h2><p>No row was flagged as an outlier '
-                '(chi-square test of each row\'s weighted residual at the 0.999 quantile).</p></section>')
+                '(chi-square test of each row\'s weighted residual, by default at its 0.999 quantile).</p></section>')
     rows = [[str(i), str(int(data.rows[i])) if data is not None else "&ndash;",
              _num(errs["fit_before"][i] * MM), _num(errs["fit_after"][i] * MM)] for i in out]
     return (f'<section id="outliers"><h2>Outliers</h2><p>{len(out)} rows flagged (chi-square test of '
-            f'each row\'s weighted residual at the 0.999 quantile). Index: 0-based in the fit data; '
+            f'each row\'s weighted residual, by default at its 0.999 quantile). Index: 0-based in the fit data; '
             f'row: the data row in its file (1-based after the header).</p>'
             f'{_table(["index", "row", "error before (mm)", "error after (mm)"], rows, "numbers")}</section>')
 
