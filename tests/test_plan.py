@@ -1,0 +1,308 @@
+"""Pose planning: the criterion's updates, the search, constraints, prediction, the CLI."""
+
+import importlib.util
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import kinecal
+from kinecal import _plan as P
+from kinecal._cli import main
+from kinecal._transforms import rotvec_from_matrix
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _bench():
+    spec = importlib.util.spec_from_file_location("planning_bench", ROOT / "benchmarks" / "planning.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+BENCH = _bench()
+
+
+@pytest.fixture(scope="module")
+def robot():
+    return BENCH.nominal_robot()
+
+
+# -- the algebra -------------------------------------------------------------------------------
+def _random_design(rng, N=40, r=3, p=8):
+    U = rng.normal(size=(N, r, p))
+    M = np.einsum("kri,krj->ij", U[:6], U[:6]) + 0.1 * np.eye(p)
+    return U, M
+
+
+@pytest.mark.parametrize("criterion", ["D", "A", "I"])
+@pytest.mark.parametrize("r", [3, 6])
+def test_scores_equal_brute_force(criterion, r):
+    rng = np.random.default_rng(1)
+    U, M = _random_design(rng, r=r)
+    H = np.cov(rng.normal(size=(8, 30))) if criterion == "I" else None
+    A = np.linalg.inv(M)
+
+    def f(Mx):  # the criterion, to maximise
+        if criterion == "D":
+            return np.linalg.slogdet(Mx)[1]
+        Ai = np.linalg.inv(Mx)
+        return -np.trace(Ai if H is None else Ai @ H)
+
+    add = P._scores(A, U, criterion, H, +1)
+    brute = [f(M + U[i].T @ U[i]) - f(M) for i in range(len(U))]
+    np.testing.assert_allclose(add, brute, rtol=1e-8, atol=1e-10)
+    M2 = M + np.einsum("kri,krj->ij", U[:3], U[:3])
+    rem = P._scores(np.linalg.inv(M2), U[:3], criterion, H, -1)
+    brute = [f(M2 - U[i].T @ U[i]) - f(M2) for i in range(3)]
+    np.testing.assert_allclose(rem, brute, rtol=1e-8, atol=1e-10)
+
+
+def test_rank_update_is_the_inverse():
+    rng = np.random.default_rng(2)
+    U, M = _random_design(rng)
+    A = np.linalg.inv(M)
+    np.testing.assert_allclose(P._rank_update(A, U[7], +1), np.linalg.inv(M + U[7].T @ U[7]), rtol=1e-9, atol=1e-12)
+    M2 = M + U[1].T @ U[1]
+    np.testing.assert_allclose(P._rank_update(np.linalg.inv(M2), U[1], -1), A, rtol=1e-8, atol=1e-11)
+
+
+def test_exchanges_improve_on_greedy_and_random():
+    rng = np.random.default_rng(3)
+    U = rng.normal(size=(400, 3, 10)) * rng.uniform(0.2, 2.0, size=(400, 1, 1))
+
+    def logdet(idx):
+        return np.linalg.slogdet(np.einsum("kri,krj->ij", U[idx], U[idx]))[1]
+
+    greedy, _ = P.design_search(U, 8, max_sweeps=0)
+    best, ex = P.design_search(U, 8)
+    assert len(set(best.tolist())) == 8
+    assert logdet(best) >= logdet(greedy) - 1e-9
+    rand = [logdet(rng.choice(400, 8, replace=False)) for _ in range(200)]
+    assert logdet(best) > max(rand)
+
+
+def test_observability_indices_of_known_singular_values():
+    U = np.diag([4.0, 2.0, 1.0])
+    o = P.observability_indices(U, n_poses=4)
+    assert o["O1"] == pytest.approx(2.0 / 2.0)
+    assert o["O2"] == pytest.approx(0.25)
+    assert o["O3"] == pytest.approx(1.0)
+    assert o["O4"] == pytest.approx(0.25)
+    assert o["O5"] == pytest.approx(1.0 / (0.25 + 0.5 + 1.0))
+
+
+def test_mean_norm_isotropic_and_monte_carlo():
+    s = 3e-5
+    assert P.mean_norm(np.array([s ** 2 * np.eye(3)]))[0] == pytest.approx(s * 2 * math.sqrt(2 / math.pi), rel=1e-6)
+    rng = np.random.default_rng(4)
+    L = rng.normal(size=(3, 3))
+    C = L @ L.T
+    e = rng.multivariate_normal(np.zeros(3), C, size=400000)
+    assert P.mean_norm(C[None])[0] == pytest.approx(np.mean(np.linalg.norm(e, axis=1)), rel=5e-3)
+
+
+# -- the planner ------------------------------------------------------------------------------
+def test_plan_is_seeded_and_identifies_the_full_model(robot):
+    a = P.plan_poses(robot, 12, rng=5, candidates=1500, n_holdout=300)
+    b = P.plan_poses(robot, 12, rng=a.seed, candidates=1500, n_holdout=300)
+    np.testing.assert_array_equal(a.q, b.q)
+    assert a.q.shape == (12, 6)
+    # position data: the tool's orientation has no effect, the rest of the model is identified
+    assert {"tool.yaw", "tool.pitch", "tool.roll"} <= set(a.unidentifiable)
+    assert {"base.x", "base.yaw", "tool.x", "tool.z"} <= set(a.identified)
+    assert set(a.observability) == {"O1", "O2", "O3", "O4", "O5"}
+    data = kinecal.simulate_measurements(robot, a.q, 0, noise=BENCH.NOISE)
+    assert kinecal.identifiability(robot, data).rank == len(a.identified)
+    c = P.plan_poses(robot, 12, rng=None, candidates=1500, n_holdout=300)
+    assert isinstance(c.seed, int) and c.seed >= 0
+
+
+def test_planned_beats_random_in_criterion_and_prediction(robot):
+    res = P.plan_poses(robot, 20, rng=6, candidates=2000, n_holdout=400)
+    rng = np.random.default_rng(6)
+    Qh = kinecal.random_configurations(robot, 400, rng)
+    rand = [P.predict_accuracy(robot, kinecal.random_configurations(robot, 20, rng), holdout=Qh,
+                               sigma_p=res.sigma_p) for _ in range(10)]
+    planned = P.predict_accuracy(robot, res.q, holdout=Qh, sigma_p=res.sigma_p)
+    assert planned.log_det > max(a.log_det for a in rand)
+    assert planned.mean < 0.9 * np.mean([a.mean for a in rand])
+    # the planner's own prediction (its own held-out draw) agrees with this one
+    assert res.predicted_mean == pytest.approx(planned.mean, rel=0.05)
+
+
+def test_keep_extends_an_existing_set(robot):
+    keep = kinecal.random_configurations(robot, 10, 7)
+    res = P.plan_poses(robot, 6, rng=7, candidates=1500, n_holdout=300, keep=keep)
+    np.testing.assert_array_equal(res.kept, keep)
+    assert res.q.shape == (6, 6) and res.all_q.shape == (16, 6)
+    alone = P.predict_accuracy(robot, keep, holdout=kinecal.random_configurations(robot, 300, 8))
+    both = P.predict_accuracy(robot, res.all_q, holdout=kinecal.random_configurations(robot, 300, 8))
+    assert both.rms < alone.rms
+
+
+def _fd_joint_jacobian(robot, q, h=1e-6):
+    """Central differences of the measured frame by the joints: rows (dp / 1 m, dphi)."""
+    n = robot.n_joints
+    J = np.zeros((len(q), 6, n))
+    for j in range(n):
+        dq = np.zeros(n)
+        dq[j] = h
+        Tp = kinecal.forward_kinematics(robot, q + dq)
+        Tm = kinecal.forward_kinematics(robot, q - dq)
+        J[:, :3, j] = (Tp[:, :3, 3] - Tm[:, :3, 3]) / (2 * h)
+        J[:, 3:, j] = rotvec_from_matrix(Tp[:, :3, :3] @ np.swapaxes(Tm[:, :3, :3], 1, 2)) / (2 * h)
+    return J
+
+
+def test_every_planned_pose_satisfies_every_constraint(robot):
+    lim = np.array([[-math.pi, math.pi], [-math.pi, 0.0], [-2.5, 2.5], [-math.pi, math.pi],
+                    [-math.pi, math.pi], [-math.pi, math.pi]])
+    tracker = np.array([0.0, 0.0, 0.0])   # the tracker is the measurement frame's origin
+    axis = np.array([1.0, 0.2, -0.1])
+    axis /= np.linalg.norm(axis)
+    box = np.array([0.8, 3.2, -1.0, 2.0, -1.5, 1.5])
+    cons = P.Constraints(limits=lim, box=box, tracker=tracker, tracker_axis=axis,
+                         cone=math.radians(35), min_distance=1.0, max_distance=3.0,
+                         max_incidence=math.radians(80), floor_z=0.05, floor_frames=True,
+                         min_singular=0.05)
+    keep = kinecal.random_configurations(robot, 4, 9)
+    res = P.plan_poses(robot, 14, rng=9, candidates=1500, n_holdout=300, constraints=cons, keep=keep)
+    q = res.q
+    assert q.shape == (14, 6)
+    # joint limits
+    assert np.all(q >= lim[:, 0]) and np.all(q <= lim[:, 1])
+    T = kinecal.forward_kinematics(robot, q)
+    p = T[:, :3, 3]
+    # box
+    assert np.all((p >= box[0::2]) & (p <= box[1::2]))
+    # tracker: cone, distance, the reflector facing it
+    sight = p - tracker
+    d = np.linalg.norm(sight, axis=1)
+    assert np.all(np.degrees(np.arccos(sight @ axis / d)) <= 35 + 1e-6)
+    assert np.all((d >= 1.0) & (d <= 3.0))
+    facing = np.einsum("mi,mi->m", T[:, :3, 2], -sight) / d
+    assert np.all(np.degrees(np.arccos(np.clip(facing, -1, 1))) <= 80 + 1e-6)
+    # floor: the measured point and the elbow and wrist frames above z = 0.05 in the base frame
+    Binv = np.linalg.inv(robot.frame("base"))
+    F = Binv @ kinecal.joint_frames(robot, q)
+    assert P.moving_frames(kinecal.load_robot("ur10e")) == [2, 3, 4, 5]
+    assert np.all(F[:, 3:, 2, 3] >= 0.05 - 1e-9)
+    # away from singularities: central-difference joint Jacobian
+    sv = np.linalg.svd(_fd_joint_jacobian(robot, q), compute_uv=False)
+    assert np.all(sv[:, -1] >= 0.05 - 1e-6)
+    # the constraints did bind: unconstrained random configurations break them
+    assert not cons.feasible(robot, kinecal.random_configurations(robot, 200, 10)).all()
+
+
+def test_infeasible_constraints_name_the_constraint(robot):
+    with pytest.raises(kinecal.InputError, match=r"floor 0%"):
+        P.plan_poses(robot, 5, rng=1, candidates=50, floor_z=10.0)
+    with pytest.raises(kinecal.InputError, match="needs the tracker's axis"):
+        P.Constraints(tracker=[0, 0, 0], cone=0.3)
+    with pytest.raises(kinecal.InputError, match="box"):
+        P.Constraints(box=[1, 0, 0, 1, 0, 1])
+    with pytest.raises(kinecal.InputError, match="equations"):
+        P.plan_poses(robot, 3, rng=1, candidates=200)
+    with pytest.raises(kinecal.InputError, match="criterion"):
+        P.plan_poses(robot, 10, rng=1, criterion="E")
+
+
+@pytest.mark.parametrize("criterion", ["A", "I"])
+def test_other_criteria_plan_well(robot, criterion):
+    res = P.plan_poses(robot, 15, rng=11, candidates=1000, n_holdout=300, criterion=criterion)
+    Qh = kinecal.random_configurations(robot, 300, 12)
+    planned = P.predict_accuracy(robot, res.q, holdout=Qh).mean
+    rand = np.mean([P.predict_accuracy(robot, kinecal.random_configurations(robot, 15, s), holdout=Qh).mean
+                    for s in range(5)])
+    assert planned < 0.9 * rand
+
+
+# -- the evidence ------------------------------------------------------------------------------
+def test_benchmark_planned_versus_random_and_predicted_versus_observed():
+    rows, s = BENCH.run([0, 1], reps=10, poses=25, candidates=2000, holdout=400, method="gauss-newton")
+    assert len(rows) == 2
+    # The full benchmark (docs/planning.md, 10 seeds x 40 repetitions) gives planned / random
+    # about 0.82; 2 seeds x 10 repetitions measure that ratio to about +-0.06, so the observed
+    # check is that planning wins, the deterministic predicted ratio carries the number.
+    assert s["ratio"] < 1.0
+    assert s["planned_pred_mm"] <= 0.87 * s["random_pred_mm"]
+    assert 0.8 <= s["planned_pred_over_obs"] <= 1.2
+    assert 0.8 <= s["random_pred_over_obs"] <= 1.2
+
+
+# -- files and the command line ---------------------------------------------------------------
+@settings(max_examples=25, deadline=None)
+@given(st.lists(st.lists(st.floats(-10, 10, allow_nan=False), min_size=6, max_size=6), min_size=1, max_size=8))
+def test_joint_file_round_trip(tmp_path_factory, rows):
+    robot = kinecal.load_robot("ur10e")
+    path = tmp_path_factory.mktemp("j") / "q.csv"
+    P.write_joints(path, robot, np.array(rows))
+    np.testing.assert_array_equal(P.read_joints(path, robot), np.array(rows))
+
+
+def test_read_joints_errors_and_units(tmp_path):
+    robot = kinecal.load_robot("ur10e")
+    f = tmp_path / "q.csv"
+    f.write_text("q1,q2,q3,q4,q5,q6,x\n90,0,0,0,0,0,1\n")
+    np.testing.assert_allclose(P.read_joints(f, robot, joint_unit="deg")[0, 0], math.pi / 2)
+    f.write_text("q1,q2,q3\n1,2,3\n")
+    with pytest.raises(kinecal.InputError, match=r"q\.csv: line 1: missing joint column 'q4'"):
+        P.read_joints(f, robot)
+    f.write_text("q1,q2,q3,q4,q5,q6\n1,2,3,4,5,abc\n")
+    with pytest.raises(kinecal.InputError, match=r"line 2: column 'q6': 'abc' is not a number"):
+        P.read_joints(f, robot)
+
+
+def test_cli_help(capsys):
+    try:
+        status = main(["plan", "--help"])
+    except SystemExit as exc:
+        status = exc.code
+    assert status == 0
+    text = capsys.readouterr().out
+    assert "--poses" in text and "--predict" in text and "--cone-deg" in text
+
+
+def test_cli_plan_predict_and_errors(tmp_path, capsys):
+    out = tmp_path / "poses.csv"
+    assert main(["plan", "--robot", "ur10e", "--poses", "10", "--out", str(out), "--seed", "3",
+                 "--candidates", "800", "--holdout", "200", "--floor-z=-0.2", "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["seed"] == 3 and summary["n"] == 10
+    for k in ("criterion", "log_det", "O1", "O5", "predicted_mean_mm", "predicted_rms_mm"):
+        assert k in summary
+    lines = out.read_text().splitlines()
+    assert lines[0] == "q1,q2,q3,q4,q5,q6" and len(lines) == 11
+    assert main(["plan", "--robot", "ur10e", "--predict", str(out), "--noise-mm", "0.02",
+                 "--holdout", "200", "--seed", "1"]) == 0
+    text = capsys.readouterr().out
+    assert "predicted held-out position error at noise 0.02 mm" in text and "O1" in text
+    # extend the set
+    more = tmp_path / "more.csv"
+    assert main(["plan", "--robot", "ur10e", "--poses", "4", "--out", str(more), "--keep", str(out),
+                 "--seed", "4", "--candidates", "500", "--holdout", "200"]) == 0
+    assert "extending 10 kept poses" in capsys.readouterr().out
+    assert len(more.read_text().splitlines()) == 5
+    # bad input: exit 2, one error line, no file written, an existing file untouched
+    before = out.read_text()
+    for argv, msg in ((["--box", "1,2,3"], "--box: expected 6"),
+                      (["--limits=-1:1,0:1"], "--limits: expected 6"),
+                      (["--keep", str(tmp_path / "none.csv")], "none.csv: no such file"),
+                      (["--floor-z", "5"], "feasible configurations"),
+                      (["--cone-deg", "30"], "cone: needs the tracker")):
+        assert main(["plan", "--robot", "ur10e", "--poses", "10", "--out", str(out), "--seed", "1",
+                     "--candidates", "100"] + argv) == 2
+        err = capsys.readouterr().err
+        assert err.startswith("error: ") and msg in err and err.count("\n") == 1
+    assert out.read_text() == before
+    new = tmp_path / "new.csv"
+    assert main(["plan", "--robot", "ur10e", "--poses", "10", "--out", str(new), "--noise-mm", "0"]) == 2
+    assert not new.exists()
+    assert main(["plan", "--robot", "ur10e", "--poses", "10"]) == 2
+    assert "--out" in capsys.readouterr().err
