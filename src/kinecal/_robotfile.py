@@ -274,6 +274,9 @@ def load_robot_file(path) -> Robot:
     data = parse_yaml(path, text)
     if not isinstance(data, dict):
         raise InputError(f"{path}: not a robot file (expected a YAML mapping with 'joints')")
+    if "kinematics" in data and "joints" not in data:  # ur_description kinematics (docs/ur.md)
+        from ._export import robot_from_ur_kinematics
+        return robot_from_ur_kinematics(data, source=str(path))
     robot = robot_from_dict(data, source=str(path))
     for w in robot_warnings(robot, str(path)):
         warn(w)
