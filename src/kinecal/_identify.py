@@ -26,6 +26,7 @@ METHODS = ("lm", "gauss-newton")
 LOSSES = ("linear", "huber", "soft_l1")
 DEPENDENCY_TOL = 1e-8    # relative residual of a unit column after projection: structural
 ILL_CONDITIONED = 1e3    # condition number of the column-scaled Jacobian that earns a warning
+OUTLIER_SCALE_FLOOR = 1e-3  # weighted residuals below this many assumed sigmas are never outliers
 WEAK_DIRECTION = 1e2     # ... and s_max / s_i above which direction i is named as weak
 
 
@@ -336,7 +337,7 @@ def register_frames(robot: Robot, data, *, estimate_tool=True, iterations=20):
             A = (B[:3, :3] @ flange[:, :3, :3]).reshape(-1, 3)
             b = (data.position - B[:3, 3] - flange[:, :3, 3] @ B[:3, :3].T).ravel()
             Tt[:3, 3] = np.linalg.lstsq(A, b, rcond=None)[0]
-            v_new[6:] = frame_values(Tt)
+            v_new[6:9] = Tt[:3, 3]  # only the point moves: the tool's angles keep their rpy form
         done = np.allclose(v_new, v, atol=1e-12)
         v = v_new
         if done:
@@ -368,6 +369,9 @@ def flag_outliers(r, data, sigma, p_quantile=0.9999):
     lim = chi2.ppf(p_quantile, dof)
     if not sigma > 0:  # an exact fit: no row stands out
         return np.array([], dtype=int)
+    # residuals far below the assumed measurement sigmas (rounding, in a noise-free
+    # simulation) are not a scale to judge rows by
+    sigma = max(sigma, OUTLIER_SCALE_FLOOR)
     return np.flatnonzero(d2 / sigma ** 2 > lim)
 
 
