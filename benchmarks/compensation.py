@@ -78,6 +78,9 @@ def main(seed=2026):
     c = compensate(cal.robot, nominal, big)
     print(f"10000 random targets: {time.perf_counter() - t0:.2f} s; "
           + ", ".join(f"{s} {int(np.sum(c.status == s))}" for s in np.unique(c.status)))
+    far = c.status == "out of reach"
+    elbow = np.abs(np.remainder(big[far, 2] + np.pi / 2, np.pi) - np.pi / 2)  # from straight
+    print(f"out of reach with the elbow within 10 deg of straight: {np.mean(elbow < np.radians(10)):.0%}")
 
 
 if __name__ == "__main__":
