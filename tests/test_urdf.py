@@ -319,3 +319,66 @@ def test_urdf_text_rejects_a_template_with_other_joints(tmp_path):
     robot = kinecal.load_robot("ur5")
     with pytest.raises(InputError, match=r"its chain's joints \['j'\] are not the robot's"):
         urdf_text(robot.__class__(**{**robot.__dict__, "meta": {"tip": "b"}}), template=p)
+
+
+# -- properties: random URDF chains -------------------------------------------------------------
+from hypothesis import given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+_num = st.floats(-2.0, 2.0, allow_nan=False, allow_infinity=False)
+_joint = st.tuples(st.sampled_from(["revolute", "continuous", "prismatic", "fixed"]),
+                   st.lists(_num, min_size=3, max_size=3), st.lists(_num, min_size=3, max_size=3),
+                   st.sampled_from([(0, 0, 1), (1, 0, 0), (0, -1, 0), (1, 1, 0), (0.3, -0.2, 0.9)]))
+
+
+def _urdf_of(joints):
+    parts = ['<robot name="h">'] + [f'<link name="l{i}"/>' for i in range(len(joints) + 1)]
+    for i, (jt, xyz, rpy, axis) in enumerate(joints):
+        lim = '<limit lower="-1" upper="1" effort="1" velocity="1"/>' if jt in ("revolute", "prismatic") else ""
+        parts.append(f'<joint name="j{i}" type="{jt}"><parent link="l{i}"/><child link="l{i + 1}"/>'
+                     f'<origin xyz="{" ".join(map(repr, xyz))}" rpy="{" ".join(map(repr, rpy))}"/>'
+                     f'<axis xyz="{" ".join(map(str, axis))}"/>{lim}</joint>')
+    return "".join(parts) + "</robot>"
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.lists(_joint, min_size=1, max_size=6).filter(lambda js: any(j[0] != "fixed" for j in js)),
+       st.integers(0, 2**31 - 1))
+def test_random_chains_fk_and_urdf_round_trip(tmp_path_factory, joints, seed):
+    d = tmp_path_factory.mktemp("h")
+    p = d / "h.urdf"
+    p.write_text(_urdf_of(joints))
+    robot = load_urdf(p)
+    movable = [f"j{i}" for i, j in enumerate(joints) if j[0] != "fixed"]
+    assert list(robot.joint_names) == movable
+    q = np.random.default_rng(seed).uniform(-1, 1, (4, robot.n_joints))
+    T = kinecal.forward_kinematics(robot, q)
+    for qi, Ti in zip(q, T):
+        np.testing.assert_allclose(Ti, reference_fk(p, f"l{len(joints)}", dict(zip(movable, qi))),
+                                   atol=1e-12)
+    changed = perturbed(robot, seed, scale=0.05)
+    write_urdf(changed, d / "out.urdf")
+    np.testing.assert_allclose(kinecal.forward_kinematics(load_urdf(d / "out.urdf"), q),
+                               kinecal.forward_kinematics(changed, q), atol=1e-12)
+
+
+@needs_data
+def test_cli_calibrates_a_urdf_robot_with_a_report(tmp_path, capsys):
+    from kinecal._cli import main
+    src = REAL / "talos-left-arm/talos_left_arm_02_10_contact.csv"
+    lines = src.read_text().splitlines()
+    csv = tmp_path / "talos.csv"  # the canonical point columns (the file names them x1, y1, z1)
+    csv.write_text("\n".join([lines[0].replace("x1,y1,z1", "x,y,z")] + lines[1:]) + "\n")
+    urdf = REAL / "talos-left-arm/talos_full_v2.urdf"
+    out, html = tmp_path / "cal.yaml", tmp_path / "report.html"
+    code = main(["calibrate", str(csv), "--robot", str(urdf), "--tip", "gripper_left_base_link",
+                 "--model", "joint-offsets", "--out", str(out), "--report", str(html), "--json"])
+    assert code == 0
+    import json
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["rank"] == 16 and summary["rms_mm"] == pytest.approx(1.430, abs=1e-3)
+    text = html.read_text()
+    assert "arm_left_4_joint.offset" in text and "<html" in text.lower()
+    assert kinecal.load_robot(out).joint_names[0] == "torso_1_joint"
+    assert main(["evaluate", str(out), str(csv), "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["rms_mm"] == pytest.approx(1.430, abs=1e-3)
