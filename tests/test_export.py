@@ -281,3 +281,18 @@ def test_load_robot_reads_ur_kinematics(real_data):
     q = kinecal.random_configurations(robot, 20, np.random.default_rng(0))
     assert max_diff(kinecal.forward_kinematics(robot, q),
                     kinecal.forward_kinematics(robot_from_ur_kinematics(f), q)) == 0.0
+
+
+def test_export_of_a_urdf_robot_keeps_its_tree(real_data):
+    """A robot read from a URDF is written back on that URDF (its links, meshes, names);
+    both formats read back give the same forward kinematics."""
+    f = real_data / "ur10-handeye" / "ur10_robot.urdf"
+    robot = kinecal.random_robot(kinecal.load_robot(f, tip="wrist_3_link"), np.random.default_rng(0))
+    text = export_text(robot, "urdf")
+    assert "<mesh" in text or len(ET.fromstring(text).findall("link")) > 9
+    q = kinecal.random_configurations(robot, 10, np.random.default_rng(1))
+    T = kinecal.forward_kinematics(robot, q)
+    assert max(max_diff(T[m], urdf_fk(text, q[m], "kinecal_tool")) for m in range(len(q))) < 1e-12
+    flange = robot.with_frame("tool", np.eye(4))
+    back = robot_from_ur_kinematics(yaml.safe_load(export_text(flange, "ur-kinematics")))
+    assert max_diff(kinecal.forward_kinematics(flange, q), kinecal.forward_kinematics(back, q)) < 1e-12

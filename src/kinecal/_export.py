@@ -173,9 +173,11 @@ def export_text(robot: Robot, fmt: str, *, nominal=None) -> str:
     """The text of ``robot`` in format ``fmt`` (one of :data:`FORMATS`)."""
     if fmt == "ur-kinematics":
         return dumps_ur_kinematics(robot)
-    if fmt == "urdf":
+    if fmt == "urdf":  # a robot read from a URDF keeps that file's tree, meshes and names
+        from pathlib import Path
         from ._urdf import urdf_text
-        return urdf_text(robot)
+        src = robot.meta.get("urdf")
+        return urdf_text(robot, src if src and Path(src).exists() else None)
     if fmt == "ur-calibration":
         if nominal is None:
             raise InputError("--format ur-calibration needs --nominal (urcontrol.conf or a UR robot)")
