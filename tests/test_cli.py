@@ -431,3 +431,10 @@ def test_outlier_rows_are_rows_of_the_file(capsys, tmp_path):
     assert rc == 0 and fitted and s["outliers"] == fitted
     assert f"(0-based rows of the file: {', '.join(map(str, fitted))})" in err
     assert s["holdout_mean_mm"] < 0.1
+
+
+def test_show_urdf_chain(capsys, real_data):
+    rc, out, err = run(capsys, "show", real_data / "ur10-handeye" / "ur10_robot.urdf", "--tip", "wrist_3_link")
+    assert rc == 0, err
+    assert out.startswith("ur10_robot: chain, 6 joints")
+    assert "shoulder_pan_joint.offset" in out and "-0.0000" not in out

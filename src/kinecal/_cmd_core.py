@@ -206,7 +206,11 @@ def unit_of(robot, name):
 
 
 def _num(v, digits=4):
-    return "" if v is None else f"{v:.{digits}f}"
+    """``v`` with ``digits`` decimals; a value that rounds to zero prints as 0, not -0."""
+    if v is None:
+        return ""
+    text = f"{v:.{digits}f}"
+    return text[1:] if text.startswith("-") and not text.strip("-0.") else text
 
 
 def parameter_table(result) -> str:
@@ -472,15 +476,15 @@ def _limits_cell(robot, i):
 def robot_table(robot) -> str:
     """A robot's joint table with units (mm, deg), then its base and tool frames."""
     from ._model import Convention, FRAME_PARAMS, dh_rows
-    lines = [f"{robot.name}: {robot.convention.value} {'DH' if robot.convention is not Convention.CHAIN else 'chain'}"
-             f", {robot.n_joints} joints" + (f"  ({robot.meta['source']})" if robot.meta.get("source") else "")]
+    kind = "chain" if robot.convention is Convention.CHAIN else f"{robot.convention.value} DH"
+    lines = [f"{robot.name}: {kind}, {robot.n_joints} joints" + (f"  ({robot.meta['source']})" if robot.meta.get("source") else "")]
     if robot.convention is Convention.CHAIN:
         rows = []
         for e in robot.elements:
             if e.name.startswith(("base.", "tool.")):
                 continue
             unit, f = unit_of(robot, e.name)
-            rows.append([e.name, e.motion.value, " ".join(f"{a:g}" for a in e.axis), f"{e.value * f:.4f}", unit,
+            rows.append([e.name, e.motion.value, " ".join(f"{a:g}" for a in e.axis), _num(e.value * f), unit,
                          robot.joint_names[e.joint] if e.joint >= 0 else ""])
         lines.append(format_table(["element", "motion", "axis", "value", "unit", "joint"], rows, left=3))
     else:
@@ -488,14 +492,14 @@ def robot_table(robot) -> str:
         head = ["joint", "type"] + [f"{k} [{'mm' if k in ('d', 'a') else 'deg'}]" for k in keys] + ["limits [deg|mm]"]
         rows = []
         for i, row in enumerate(dh_rows(robot)):
-            cells = [f"{row[k] * (1e3 if k in ('d', 'a') else 180.0 / math.pi):.4f}" for k in keys]
+            cells = [_num(row[k] * (1e3 if k in ("d", "a") else 180.0 / math.pi)) for k in keys]
             rows.append([robot.joint_names[i], robot.joint_types[i].value] + cells + [_limits_cell(robot, i)])
         lines.append(format_table(head, rows, left=2))
     for prefix in ("base", "tool"):
         v = {n: robot.param(f"{prefix}.{n}") for n in FRAME_PARAMS}
-        lines.append(f"{prefix}: xyz [mm] {v['x'] * 1e3:.4f} {v['y'] * 1e3:.4f} {v['z'] * 1e3:.4f}   "
-                     f"rpy [deg] {math.degrees(v['roll']):.4f} {math.degrees(v['pitch']):.4f} "
-                     f"{math.degrees(v['yaw']):.4f}")
+        xyz = " ".join(_num(v[k] * 1e3) for k in ("x", "y", "z"))
+        rpy = " ".join(_num(math.degrees(v[k])) for k in ("roll", "pitch", "yaw"))
+        lines.append(f"{prefix}: xyz [mm] {xyz}   rpy [deg] {rpy}")
     return "\n".join(lines)
 
 
