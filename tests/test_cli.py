@@ -59,6 +59,11 @@ def test_top_level_help_and_version(capsys):
     assert rc == 0 and out.strip() == f"kinecal {kinecal.__version__}"
 
 
+def test_no_command_is_a_usage_error(capsys):
+    rc, out, err = run(capsys)
+    assert rc == 2 and out == "" and err.startswith("error: no command given")
+
+
 def test_unknown_option_is_a_usage_error(capsys):
     rc, out, err = run(capsys, "robots", "--frobnicate")
     assert rc == 2

@@ -34,6 +34,7 @@ def test_default_demo_meets_the_target(default_demo):
     assert s["reduction_mean_pct"] == pytest.approx(100 * (1 - s["after_mean_mm"] / s["before_mean_mm"]))
     # the floor: measured points scatter by the noise (mean norm sigma sqrt(8/pi) = 0.032 mm)
     assert 0.02 < s["after_mean_mm"] < 0.05
+    assert s["seed_paper"]["before_mean_mm"] == 45.5 and s["seed_paper"]["after_max_mm"] == 76.716
     assert s["provenance"]["seed"] == 1 and s["provenance"]["command"].startswith("kinecal demo")
 
 

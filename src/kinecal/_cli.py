@@ -54,7 +54,7 @@ def main(argv=None) -> int:
         args = parser.parse_args(argv)
         args.argv = argv  # recorded in the provenance of what a command writes
         if not getattr(args, "func", None):
-            parser.print_help()
+            print("error: no command given; `kinecal --help` lists them", file=sys.stderr)
             return 2
         from ._validate import cli_session  # warnings as `warning:` lines; inputs never written
         with cli_session():

@@ -83,7 +83,7 @@ def summary(demo: Demo) -> dict:
         "rank": int(res.rank), "condition_number": float(res.condition_number),
         "identified": list(res.identified), "unidentifiable": dict(res.unidentifiable),
         "method": res.method, "elapsed_s": demo.elapsed_s,
-        "seed_paper": {**{k.replace("_m", "_mm"): v * 1e3 for k, v in SEED_RESULT.items()},
+        "seed_paper": {**{k[:-len("_m")] + "_mm": round(v * 1e3, 6) for k, v in SEED_RESULT.items()},
                        "reduction_mean_pct": 100.0 * (1 - SEED_RESULT["after_mean_m"] / SEED_RESULT["before_mean_m"])},
         "dh": {"reference": dh_rows(demo.reference), "actual": dh_rows(demo.actual),
                "identified": dh_rows(res.robot)},
