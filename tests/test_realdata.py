@@ -27,8 +27,12 @@ HALF_UNIT = 0.005  # mm: FIGAROH's figures are given to 0.01 mm
 
 @pytest.fixture(scope="module")
 def sets():
+    import warnings
+
     import real_data
-    return {name: (robot, train, held) for name, robot, train, held in real_data.data_sets()}
+    with warnings.catch_warnings():  # TIAGo's torso read 0.15 mm above its upper limit
+        warnings.simplefilter("ignore")
+        return {name: (robot, train, held) for name, robot, train, held in real_data.data_sets()}
 
 
 @pytest.fixture(scope="module")
@@ -104,7 +108,7 @@ def test_calibrated_tiago_chain_round_trips_as_yaml_and_urdf(fits, sets, tmp_pat
 
 
 @pytest.mark.parametrize("name", ["TIAGo", "TALOS left arm", "UR10 hand-eye"])
-def test_dh_hayati_reparametrisation(sets, name):
+def test_dh_hayati_reparametrisation(sets, name, tmp_path):
     robot, train, _ = sets[name]
     dh = dh_from_chain(robot)
     assert dh.convention is kinecal.Convention.STANDARD and dh.joint_names == robot.joint_names
@@ -117,6 +121,16 @@ def test_dh_hayati_reparametrisation(sets, name):
     np.testing.assert_allclose(Zd, Z, atol=1e-10)
     if name == "UR10 hand-eye":
         assert dh.parallel == (2, 3)  # shoulder, elbow, wrist 1: Hayati's beta there
+    # written into the URDF it came from (the DH z axes turned onto the URDF's axes)
+    import warnings
+    out = Path(tmp_path) / "dh.urdf"
+    write_urdf(dh, out)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        back = load_urdf(out)
+    assert len(out.read_text()) > 0.5 * len((REAL / robot.meta["urdf"]).read_text())  # the whole URDF
+    np.testing.assert_allclose(kinecal.forward_kinematics(back, q), kinecal.forward_kinematics(dh, q),
+                               atol=1e-12)
     # a minimal parametrisation of the same errors: the same fit as the chain's
     res = kinecal.calibrate(dh, train, free=candidate_parameters(dh, "full"))
     assert res.rms_mm == pytest.approx(kinecal.calibrate(

@@ -334,6 +334,12 @@ def joint_origins(robot: Robot):
     return base, origins, axes, acc
 
 
+def _rotation_between(u, a):
+    """A rotation ``P`` (3, 3) with ``P u = a`` for unit vectors ``u`` and ``a``."""
+    from ._kinematics import _frame_to_z
+    return _frame_to_z(a) @ _frame_to_z(u).T
+
+
 def _fmt(v):
     return " ".join(repr(float(x)) if x != 0 else "0" for x in v)
 
@@ -370,8 +376,10 @@ def urdf_text(robot: Robot, template=None) -> str:
         if [j.name for j in movable] != list(robot.joint_names):
             raise InputError(f"{template}: its chain's joints {[j.name for j in movable]} are not "
                              f"the robot's {list(robot.joint_names)}")
-        if any(not np.allclose(j.axis, a, atol=1e-12) for j, a in zip(movable, axes)):
-            raise InputError(f"{template}: the robot's joint axes differ from the URDF's")
+        for j, t in zip(movable, robot.joint_types):
+            if MOVABLE[j.type] is not t:
+                raise InputError(f"{template}: joint {j.name!r} is {j.type} in the URDF but "
+                                 f"{t.value} in the robot")
         els = {el.get("name"): el for el in root_el.findall("joint")}
         first = chain[0].parent
         children = {j.child for j in joints if j.name != BASE_JOINT}
@@ -379,16 +387,22 @@ def urdf_text(robot: Robot, template=None) -> str:
             # the chain starts inside the tree: the base goes into the first joint's origin
             origins[0] = base @ origins[0]
             base = None
-        acc = np.eye(4)
+        acc = np.eye(4)    # the URDF's fixed joints since the last movable one (kept as they are)
+        carry = np.eye(4)  # P^T of the last joint: the robot's axis turned onto the URDF's
         k = 0
         for j in chain:
             if j.type in MOVABLE:
-                # keep the fixed joints before it: its own origin is what is left
-                _set_origin(els[j.name], invert_transform(acc) @ origins[k])
+                # origin' X(u, q) = origin X(a, q) P with P u = a (a DH robot's z, say): the
+                # P left after the motion goes into the next origin
+                P = np.eye(4)
+                P[:3, :3] = _rotation_between(j.axis, axes[k])
+                _set_origin(els[j.name], invert_transform(acc) @ carry @ origins[k] @ P)
+                carry = P.T
                 k += 1
                 acc = np.eye(4)
             else:
                 acc = acc @ j.origin
+        tool = carry @ tool
         for name in (BASE_JOINT, TOOL_JOINT):
             if name in els:
                 root_el.remove(els[name])
@@ -436,8 +450,12 @@ def write_urdf(robot: Robot, path, template=None) -> None:
     robot : Robot (any convention: a DH robot is written as its chain)
     path : path-like, the URDF to write (atomically)
     template : path-like, optional, the URDF to copy and correct; default the URDF the
-        robot was read from (``robot.meta["urdf"]``), if any and still there. Without one
-        a minimal URDF of the chain (links without geometry) is written.
+        robot was read from (``robot.meta["urdf"]``, kept by calibration and by
+        :func:`~kinecal._errormodels.dh_from_chain`), if any and still there. Its chain
+        must have the robot's joints, of the same types; where the robot's joint axis
+        differs from the URDF's (a DH robot's ``z``), the origins are turned so that the
+        URDF's axis does the same motion. Without a template a minimal URDF of the chain
+        (links without geometry) is written.
     """
     from ._io import write_atomic
     if template is None:
