@@ -169,6 +169,9 @@ def test_bad_options(capsys, tmp_path, sim_csv):
         assert not out.exists()
     rc, _, err = run(capsys, "calibrate", sim_csv, "--robot", "ur5-seed", "--out", tmp_path / "no" / "o.yaml")
     assert_one_error(rc, err, "does not exist")
+    rc, _, err = run(capsys, "calibrate", sim_csv, "--robot", "ur5-seed", "--out", out, "--report", out)
+    assert_one_error(rc, err, "the same file")
+    assert not out.exists()
 
 
 def test_failed_run_leaves_existing_output_and_never_writes_input(capsys, tmp_path, sim_csv):

@@ -291,6 +291,9 @@ def cmd_calibrate(args):
     check_output(args.out, inputs)
     if args.report:
         check_output(args.report, inputs)
+        if Path(args.report).resolve() == Path(args.out).resolve():
+            from ._errors import InputError
+            raise InputError(f"{args.report}: --report and --out name the same file")
     robot = load_robot_arg(args)
     data = load_data_arg(args, robot, args.data)
     seed = resolve_seed(args.seed) if (args.holdout or args.cv) else args.seed
