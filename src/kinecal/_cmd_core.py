@@ -534,7 +534,10 @@ def cmd_demo(args):
         demo = run_demo(poses=args.poses, holdout=args.holdout, noise_mm=args.noise_mm, seed=seed,
                         free_frames=args.free_frames)
     print(format_demo(demo))
-    prov = provenance(args, [("reference", "ur5-seed"), ("actual", "ur5-seed-actual")], seed=seed)
+    prov = provenance(args, [("reference", "ur5-seed"), ("actual", "ur5-seed-actual")], seed=seed,
+                      simulation=f"{args.poses} fit + {args.holdout} held-out random poses, flange "
+                                 f"positions with noise sigma {args.noise_mm:g} mm per axis, base and "
+                                 f"tool {'estimated' if args.free_frames else 'held at identity'}")
     with progress("demo: writing the report"):
         paths = write_demo(demo, out, prov)
     print(f"\nwrote {', '.join(str(p) for p in paths)}")
