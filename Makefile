@@ -3,7 +3,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: install demo test bench clean
+.PHONY: install demo test tutorial bench clean
 
 install: $(STAMP)
 
@@ -19,8 +19,11 @@ demo: install
 test: install
 	MPLBACKEND=Agg $(BIN)/python -m pytest
 
+tutorial: install
+	bash examples/tutorial.sh tutorial-output
+
 bench: install
 	$(BIN)/pip install --quiet -e '.[bench]'
 
 clean:
-	rm -rf $(VENV) demo-output build src/*.egg-info
+	rm -rf $(VENV) demo-output tutorial-output build src/*.egg-info
