@@ -446,3 +446,25 @@ def test_show_urdf_chain(capsys, real_data):
     assert rc == 0, err
     assert out.startswith("ur10_robot: chain, 6 joints")
     assert "shoulder_pan_joint.offset" in out and "-0.0000" not in out
+
+
+def test_model_and_prior_options_reach_the_fit(capsys, tmp_path):
+    data = tmp_path / "d.csv"
+    assert main(["simulate", "--robot", "ur5e", "--perturb-mm", "0.5", "--poses", "40", "--seed", "5",
+                 "--out", str(data)]) == 0
+    capsys.readouterr()
+
+    def fit(*extra):
+        rc, out, err = run(capsys, "calibrate", data, "--robot", "ur5e", "--out", tmp_path / "c.yaml",
+                           "--json", *extra)
+        assert rc == 0, err
+        return json.loads(out)
+    reg = fit("--model", "registration")
+    assert reg["model"] == "registration"
+    assert all(n.startswith(("base.", "tool.")) for n in reg["identified"])
+    free = fit("--fix", "base,tool")
+    tight = fit("--fix", "base,tool", "--prior-sigma-mm", "1e-4", "--prior-sigma-deg", "1e-4")
+    size = {k: sum(abs(v["correction"]) for v in s["parameters"].values()) for k, s in
+            (("free", free), ("tight", tight))}
+    assert size["tight"] < 0.1 * size["free"]  # a prior of 0.1 um holds the joints near nominal
+    assert tight["rms_mm"] > 10 * free["rms_mm"]
