@@ -106,3 +106,11 @@ def test_readme_quotes_the_default_demo(default_demo):
     quoted = (f"falls from {s['before_mean_mm']:.2f} mm to {s['after_mean_mm']:.3f} mm "
               f"({s['reduction_mean_pct']:.2f}%;")
     assert quoted in " ".join(readme.split())
+
+
+def test_the_seeds_method_meets_the_target_too(tmp_path, capsys):
+    rc = main(["demo", "--out", str(tmp_path / "gn"), "--method", "gauss-newton"])
+    assert rc == 0 and "gauss-newton" in capsys.readouterr().out
+    s = json.loads((tmp_path / "gn" / "summary.json").read_text())
+    assert s["method"] == "gauss-newton"
+    assert 1 - s["after_mean_mm"] / s["before_mean_mm"] >= 0.995

@@ -532,7 +532,7 @@ def cmd_demo(args):
     seed = resolve_seed(args.seed)
     with progress(f"demo: simulating and calibrating {args.poses} poses"):
         demo = run_demo(poses=args.poses, holdout=args.holdout, noise_mm=args.noise_mm, seed=seed,
-                        free_frames=args.free_frames)
+                        free_frames=args.free_frames, method=args.method)
     print(format_demo(demo))
     prov = provenance(args, [("reference", "ur5-seed"), ("actual", "ur5-seed-actual")], seed=seed,
                       simulation=f"{args.poses} fit + {args.holdout} held-out random poses, flange "
@@ -558,6 +558,8 @@ def register(sub):
     p.add_argument("--holdout", type=int, default=100, metavar="N",
                    help="further poses, not fitted, to check on (default 100)")
     p.add_argument("--seed", type=int, default=1, metavar="S", help="random seed (default 1)")
+    p.add_argument("--method", default="lm", choices=("lm", "gauss-newton"),
+                   help="solver: Levenberg-Marquardt (default) or the seed's Gauss-Newton")
     p.add_argument("--free-frames", action="store_true",
                    help="also estimate base and tool (a tracker set up anywhere); the seed "
                         "measures the flange in the robot base, so by default they are held")

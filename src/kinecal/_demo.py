@@ -44,7 +44,7 @@ class Demo:
     elapsed_s: float
 
 
-def run_demo(*, poses=200, holdout=100, noise_mm=0.02, seed=1, free_frames=False) -> Demo:
+def run_demo(*, poses=200, holdout=100, noise_mm=0.02, seed=1, free_frames=False, method="lm") -> Demo:
     """Simulate, identify and check the seed's experiment; every draw from ``seed``."""
     import time
 
@@ -57,7 +57,7 @@ def run_demo(*, poses=200, holdout=100, noise_mm=0.02, seed=1, free_frames=False
     q = random_configurations(ref, poses + holdout, rng)
     data = simulate_measurements(act, q, rng, noise=noise_mm * 1e-3, source="simulated flange positions")
     fit, held = data.subset(np.arange(poses)), data.subset(np.arange(poses, poses + holdout))
-    res = calibrate(ref, fit, fix=() if free_frames else ("base", "tool"))
+    res = calibrate(ref, fit, fix=() if free_frames else ("base", "tool"), method=method)
     before, _ = row_errors(ref, held)
     after, _ = row_errors(res.robot, held)
     return Demo(ref, act, res, fit, held, before, after, int(seed), float(noise_mm), bool(free_frames),
@@ -124,7 +124,7 @@ def format_demo(demo: Demo) -> str:
     else:
         out.append("base and tool held at identity: like the seed, the flange centre is measured in "
                    "the robot's base frame (--free-frames estimates them too).")
-        out.append("Held because positions at the flange cannot tell them apart from others:")
+        out.append("Held, because positions at the flange cannot identify them:")
     out.append(format_table(["parameter", "why"], [[n, why] for n, why in held.items()], left=2))
     out.append("A held parameter's error is taken up by the ones it cannot be told apart from, so the "
                "identified table can differ from the actual one there while its positions agree "
