@@ -190,34 +190,41 @@ def check_joints(robot, q, *, name="q"):
     return q, False
 
 
+# Inside, a batch of M frames is held coordinate-first, ``R (3, 3, M)`` and ``p (3, M)``: each
+# step of the chain is then a few operations on contiguous length-M rows (a constant is one
+# matrix product for all M), and the batch axis comes first again only in what is returned.
+
 def _apply_const(R, p, C):
-    """``[R p] @ C`` for a batch ``R (M,3,3), p (M,3)`` and a constant ``C (4,4)``."""
-    return R @ C[:3, :3], p + R @ C[:3, 3]
+    """``[R p] @ C`` for a batch ``R (3, 3, M), p (3, M)`` and a constant ``C (4, 4)``."""
+    return C[:3, :3].T @ R, p + C[:3, 3] @ R
 
 
 def _apply_joint(R, p, value, rot):
-    """``[R p] @ Rz(value)`` (rot) or ``@ Tz(value)``; value shape (M,)."""
+    """``[R p] @ Rz(value)`` (rot) or ``@ Tz(value)``, in place; value shape (M,)."""
     if rot:
-        c = np.cos(value)[:, None]
-        s = np.sin(value)[:, None]
-        R2 = np.empty_like(R)
-        R2[:, :, 0] = c * R[:, :, 0] + s * R[:, :, 1]
-        R2[:, :, 1] = c * R[:, :, 1] - s * R[:, :, 0]
-        R2[:, :, 2] = R[:, :, 2]
-        return R2, p
-    return R, p + R[:, :, 2] * value[:, None]
+        c = np.cos(value)
+        s = np.sin(value)
+        r0 = R[:, 0].copy()
+        R[:, 0] *= c
+        R[:, 0] += s * R[:, 1]
+        R[:, 1] *= c
+        R[:, 1] -= s * r0
+    else:
+        p += R[:, 2] * value
+    return R, p
 
 
 def _walk(robot, q, visit=None):
-    """Run the chain for joints ``q (M, n)``; ``visit(s, R, p)`` at each segment start."""
+    """Run the chain for joints ``q (M, n)``; ``visit(s, R, p)`` at each segment start, with
+    ``R (3, 3, M)``, ``p (3, M)`` (read only)."""
     comp = robot._compiled
     M = q.shape[0]
-    R = np.broadcast_to(np.eye(3), (M, 3, 3)).copy()
-    p = np.zeros((M, 3))
+    R = np.broadcast_to(np.eye(3)[:, :, None], (3, 3, M))
+    p = np.broadcast_to(np.zeros((3, 1)), (3, M))
     for s in range(robot.n_joints):
         if visit is not None:
             visit(s, R, p)
-        R, p = _apply_const(R, p, comp.seg_const[s])
+        R, p = _apply_const(R, p, comp.seg_const[s])  # new arrays: the joint acts in place
         R, p = _apply_joint(R, p, q[:, s] + comp.joint_offset[s], comp.joint_rot[s])
     if visit is not None:
         visit(robot.n_joints, R, p)
@@ -225,10 +232,13 @@ def _walk(robot, q, visit=None):
 
 
 def _pack(R, p, single):
-    T = np.zeros(R.shape[:-2] + (4, 4))
-    T[..., :3, :3] = R
-    T[..., :3, 3] = p
-    T[..., 3, 3] = 1.0
+    """Poses ``(M, 4, 4)`` (or ``(4, 4)``) from ``R (3, 3, M)``, ``p (3, M)``."""
+    M = R.shape[-1]
+    T = np.empty((M, 4, 4))
+    T[:, :3, :3] = np.moveaxis(R, -1, 0)
+    T[:, :3, 3] = p.T
+    T[:, 3, :3] = 0.0
+    T[:, 3, 3] = 1.0
     return T[0] if single else T
 
 
@@ -252,7 +262,7 @@ def forward_kinematics(robot, q):
 def positions(robot, q):
     """Measured point, shape (M, 3), for joints of shape (M, n)."""
     q, _ = check_joints(robot, q)
-    return _walk(robot, q)[1]
+    return _walk(robot, q)[1].T
 
 
 def joint_frames(robot, q):
@@ -277,8 +287,8 @@ def joint_frames(robot, q):
         out.append(_pack(Rs, ps, False))
 
     R, p = _walk(robot, q, visit)
-    out[0] = _pack(*_apply_const(np.broadcast_to(np.eye(3), R.shape).copy(), np.zeros_like(p),
-                                 robot.frame("base")), False)
+    base = robot.frame("base")
+    out[0] = np.broadcast_to(base, (q.shape[0], 4, 4)).copy()
     out.append(_pack(R, p, False))
     return np.stack(out, axis=1)
 
@@ -302,27 +312,27 @@ def identification_jacobian(robot, q, *, orientation=True):
     comp = robot._compiled
     M = q.shape[0]
     E = len(robot.elements)
-    # world axes and origins of every element, coordinate axis second: (M, 3, E)
-    W = np.empty((M, 3, E))
-    O = np.empty((M, 3, E))
+    # world axes and origins of every element, coordinate-first: (3, E, M)
+    W = np.empty((3, E, M))
+    O = np.empty((3, E, M))
 
     def visit(s, R, p):
         ids = comp.seg_elems[s]
         if len(ids):
             sl = slice(ids[0], ids[-1] + 1)  # a segment's elements are contiguous
-            W[:, :, sl] = R @ comp.seg_axes[s].T
-            O[:, :, sl] = R @ comp.seg_origins[s].T + p[:, :, None]
+            W[:, sl] = comp.seg_axes[s] @ R  # (k, 3) @ (3, 3, M): row i of R per coordinate
+            O[:, sl] = comp.seg_origins[s] @ R + p[:, None, :]
 
     R, p = _walk(robot, q, visit)
     rot = comp.elem_rot
-    J = np.empty((M, 6 if orientation else 3, E))
-    J[:, :3] = W
+    Jc = np.empty((6 if orientation else 3, E, M))
+    Jc[:3] = W
     # rotation columns: w x (p - o)
-    Wr = W[:, :, rot]
-    D = p[:, :, None] - O[:, :, rot]
-    J[:, 0, rot] = Wr[:, 1] * D[:, 2] - Wr[:, 2] * D[:, 1]
-    J[:, 1, rot] = Wr[:, 2] * D[:, 0] - Wr[:, 0] * D[:, 2]
-    J[:, 2, rot] = Wr[:, 0] * D[:, 1] - Wr[:, 1] * D[:, 0]
+    Wr = W[:, rot]
+    D = p[:, None, :] - O[:, rot]
+    Jc[0, rot] = Wr[1] * D[2] - Wr[2] * D[1]
+    Jc[1, rot] = Wr[2] * D[0] - Wr[0] * D[2]
+    Jc[2, rot] = Wr[0] * D[1] - Wr[1] * D[0]
     if orientation:
-        J[:, 3:] = W * rot
-    return _pack(R, p, False), J
+        Jc[3:] = W * rot[:, None]
+    return _pack(R, p, False), np.ascontiguousarray(np.moveaxis(Jc, -1, 0))
