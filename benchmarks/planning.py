@@ -28,7 +28,7 @@ import time
 import numpy as np
 
 import kinecal
-from kinecal._plan import plan_poses, predict_accuracy
+from kinecal._plan import Constraints, feasible_configurations, plan_poses, predict_accuracy
 from kinecal._transforms import matrix_from_rpy
 
 NOISE = 2.5e-5                    # m per axis
@@ -37,6 +37,12 @@ BASE_RPY = (0.02, -0.03, 2.6)     # rad
 TOOL_XYZ = (0.03, -0.04, 0.11)    # tool point on the flange (m), 0.121 m off
 BASE_SIGMA = (0.01, math.radians(2.0))
 TOOL_SIGMA = 0.005
+# --constrained: the tracker (the measurement frame's origin) sees a 20-degree cone around
+# the robot; the arm stands on the floor (every moving joint frame and the point above its
+# base plane) and keeps away from singular configurations
+CONSTRAINTS = Constraints(tracker=(0.0, 0.0, 0.0), tracker_axis=(2.0, 0.4, -0.2),
+                          cone=math.radians(20.0), max_distance=3.5, floor_z=0.05,
+                          floor_frames=True, min_singular=0.02)
 
 
 def nominal_robot():
@@ -69,7 +75,7 @@ def held_out_mean(calibrated, true, Qh):
 
 
 def run_seed(seed, *, reps=10, poses=25, candidates=10000, holdout=2000, criterion="D",
-             method="lm"):
+             method="lm", constrained=False):
     """One seed of the benchmark; every draw from ``seed``.
 
     Returns
@@ -80,16 +86,21 @@ def run_seed(seed, *, reps=10, poses=25, candidates=10000, holdout=2000, criteri
     rng = np.random.default_rng(seed)
     nominal = nominal_robot()
     true = true_robot(nominal, rng)
-    Qh = kinecal.random_configurations(nominal, holdout, rng)
+    cons = CONSTRAINTS if constrained else Constraints()
+
+    def draw(n):  # random configurations that meet the constraints (rejection)
+        return feasible_configurations(nominal, n, rng, cons)[0]
+
+    Qh = draw(holdout)
     t0 = time.perf_counter()
     plan = plan_poses(nominal, poses, rng=seed, candidates=candidates, sigma_p=NOISE,
-                      criterion=criterion)
+                      criterion=criterion, constraints=cons)
     plan_s = time.perf_counter() - t0
     pred = {"planned": [predict_accuracy(nominal, plan.q, holdout=Qh, sigma_p=NOISE).mean] * reps,
             "random": []}
     obs = {"planned": [], "random": []}
     for _ in range(reps):
-        Qr = kinecal.random_configurations(nominal, poses, rng)
+        Qr = draw(poses)
         pred["random"].append(predict_accuracy(nominal, Qr, holdout=Qh, sigma_p=NOISE).mean)
         for name, q in (("planned", plan.q), ("random", Qr)):
             data = kinecal.simulate_measurements(true, q, rng, noise=NOISE)
@@ -142,6 +153,8 @@ def main(argv=None):
     ap.add_argument("--criterion", default="D", choices=("D", "A", "I"))
     ap.add_argument("--method", default="lm", choices=("lm", "gauss-newton"),
                     help="kinecal.calibrate's method (default lm, as the CLI)")
+    ap.add_argument("--constrained", action="store_true",
+                    help="plan, draw and hold out within CONSTRAINTS (tracker cone, floor, singularities)")
     ap.add_argument("--sizes", metavar="N,N,...",
                     help="instead: predicted error of planned and random sets of these sizes")
     ap.add_argument("--json", metavar="FILE", help="also write the rows and summary as JSON")
@@ -160,10 +173,13 @@ def main(argv=None):
         return 0
     seeds = [int(s) for s in a.seeds.split(",") if s.strip()]
     rows, summary = run(seeds, reps=a.reps, poses=a.poses, candidates=a.candidates,
-                        holdout=a.holdout, criterion=a.criterion, method=a.method)
+                        holdout=a.holdout, criterion=a.criterion, method=a.method,
+                        constrained=a.constrained)
     print(f"UR10e-like arm, tracker noise {NOISE * 1e3:g} mm, {a.poses} poses, criterion "
           f"{a.criterion}, {a.candidates} candidates, {a.reps} repetitions per seed, "
-          f"{a.holdout} held-out configurations; held-out mean error of the calibrated model (mm)")
+          f"{a.holdout} held-out configurations"
+          f"{'; within the tracker cone, above the floor, away from singularities' if a.constrained else ''}"
+          f"; held-out mean error of the calibrated model (mm)")
     print()
     print("| seed | planned | random | planned / random | planned predicted | random predicted | plan time (s) |")
     print("|---:|---:|---:|---:|---:|---:|---:|")
