@@ -262,6 +262,7 @@ def dh_from_hayati(robot: Robot, reference=None) -> list:
     -------
     rows : list of dict ``theta, d, a, alpha``, length n
     """
+    from ._errormodels import _common_normal
     _check_standard(robot)
     n = robot.n_joints
     rows = dh_rows(robot)
@@ -278,23 +279,12 @@ def dh_from_hayati(robot: Robot, reference=None) -> list:
     out = []
     for i in range(1, n):
         z0, p0, z1, p1 = G[:3, 2], G[:3, 3], F[i][:3, 2], F[i][:3, 3]
-        c = np.cross(z0, z1)
-        s = np.linalg.norm(c)
-        w = p1 - p0
-        if s < 1e-12:  # exactly parallel: the common normal through frame i-1's origin
-            t0 = 0.0
-            radial = w - (w @ z0) * z0
-            x = radial / np.linalg.norm(radial) if np.linalg.norm(radial) > 1e-15 else G[:3, 0]
-        else:
-            x = c / s
-            t0 = float(np.cross(w, z1) @ c) / s ** 2
-        foot0 = p0 + t0 * z0
+        x, foot0, foot1 = _common_normal(p0, z0, p1, z1, G[:3, 0])
+        t0 = float((foot0 - p0) @ z0)
         cands = []
         for xs in (x, -x):
             th = math.atan2(xs @ G[:3, 1], xs @ G[:3, 0])
-            a = float((p1 - foot0) @ xs)
-            al = math.atan2(np.cross(z0, z1) @ xs, z0 @ z1)
-            cands.append((th, a, al))
+            cands.append((th, float((foot1 - foot0) @ xs), math.atan2(np.cross(z0, z1) @ xs, z0 @ z1)))
         th, a, al = _pick(cands, ref[i - 1])
         out.append({"theta": th, "d": t0, "a": a, "alpha": al})
         G = G @ link_matrix(th, t0, a, al)
