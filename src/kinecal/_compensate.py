@@ -89,9 +89,9 @@ def joint_jacobian(robot, q):
     T : array, shape (M, 4, 4)
     J : array, shape (M, 6, n), rows ``dp`` (m) then ``dphi`` (rad) in the measurement frame
     """
+    from ._plan import joint_jacobian as joint_columns
     T, J = identification_jacobian(robot, q)
-    driven = [k for k, e in enumerate(robot.elements) if e.joint >= 0]
-    return T, J[:, :, driven]
+    return T, joint_columns(robot, J)
 
 
 def pose_error(T, target, orientation=True):
