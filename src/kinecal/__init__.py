@@ -17,6 +17,8 @@ from ._model import Convention, Element, JointType, Motion, Robot, dh_robot, dh_
 from ._robotfile import dumps_robot, load_robot, save_robot
 from ._robots import BUILTIN as _BUILTIN
 from ._report import write_report
+from ._urdf import load_urdf, write_urdf
+from ._errormodels import candidate_parameters, dh_from_chain
 from ._simulate import random_configurations, random_robot, simulate_measurements
 
 __version__ = "0.1.0"
@@ -34,5 +36,6 @@ __all__ = [
     "forward_kinematics", "identifiability", "identification_jacobian", "joint_frames",
     "load_robot", "predicted_position_std", "predicted_workspace_error", "random_configurations", "random_robot",
     "read_measurements", "register_frames", "residuals", "row_errors", "save_robot",
-    "simulate_measurements", "write_report", "split_holdout", "write_measurements",
+    "simulate_measurements", "write_report", "load_urdf", "write_urdf",
+    "candidate_parameters", "dh_from_chain", "split_holdout", "write_measurements",
 ]
