@@ -8,7 +8,8 @@ Each size: a UR5 whose joint parameters carry errors (1 mm, 0.1 deg) and whose b
 off (1 cm, 0.5 deg), measured at uniformly random poses with 20 um Gaussian noise per axis;
 the CSV is written, then a fresh process warms up on 60 simulated rows (imports), reads it
 and calibrates (full model, LM) while its peak resident memory is recorded (``wait4``).
-"Correct" is judged against the truth, which the calibration never sees: the calibrated model's position error at 1,000 fresh
+"Correct" is judged against the truth, which the calibration never sees: the calibrated
+model's position error at 1,000 fresh
 poses, and the fit's rms against the noise's expected sqrt(3) * 20 um.
 """
 

@@ -27,6 +27,21 @@ DOC = ROOT / "docs" / "reliability.md"
 BEGIN, END = "<!-- reliability-table:begin -->", "<!-- reliability-table:end -->"
 SEED = 20261214
 OLD_OUT = b"# an earlier result that a failed run must leave as it was\n"
+# a UR5e controller's files, cut to what import-ur reads (the vendor's nominal DH, small deltas)
+UR_CONTROL = """[Hardware]
+robot_type = 1 # UR5
+
+[DH]
+a = [0.0, -0.425, -0.3922, 0.0, 0.0, 0.0]
+d = [0.1625, 0.0, 0.0, 0.1333, 0.0997, 0.0996]
+alpha = [1.570796327, 0, 0, 1.570796327, -1.570796327, 0]
+"""
+UR_CALIBRATION = """[mounting]
+delta_theta = [1e-5, -0.002, 0.004, -0.002, 1e-5, 0]
+delta_a = [1e-4, 0.001, -1e-4, 2e-4, 1e-6, 0]
+delta_d = [2e-4, 0.3, -0.3, 0.0, -1e-4, -1e-4]
+delta_alpha = [2e-4, 5e-4, 7e-4, 2e-4, 1e-3, 0]
+"""
 
 
 @dataclass
@@ -202,6 +217,53 @@ def cases() -> list:
         Case("output", "--out is the data file",
              ["calibrate", "data.csv", "--robot", "ur5", "--out", "data.csv"], rf, out=None),
         Case("output", "a good run replaces the earlier file", cal(), rf, 0),
+    ]
+    # -- the other readers: UR controller files, URDF, joint files
+    from kinecal._urdf import urdf_text
+    urc = UR_CONTROL.encode()
+    calc = UR_CALIBRATION.encode()
+    urdf = urdf_text(robot).encode()
+    ur = ["import-ur", "calibration.conf", "--urcontrol", "urcontrol.conf", "--out", "out.yaml"]
+    urf = {"urcontrol.conf": urc, "calibration.conf": calc}
+    joints = _csv(["q1", "q2", "q3", "q4", "q5", "q6"], [r[:6] for r in body[:5]])
+    jb = [r[:6] for r in body[:5]]
+    comp = ["compensate", "joints.csv", "--model", "robot.yaml", "--nominal", "ur5", "--out", "out.csv"]
+    cf = {"robot.yaml": robot_yaml.encode()}
+
+    def jmut(row, col, value):
+        b = [list(r) for r in jb]
+        b[row][col] = value
+        return _csv(["q1", "q2", "q3", "q4", "q5", "q6"], b)
+
+    C += [
+        Case("UR files", "urcontrol.conf without [DH]", ur,
+             {**urf, "urcontrol.conf": urc.replace(b"[DH]", b"[Dh]")}),
+        Case("UR files", "a word in a [DH] list", ur,
+             {**urf, "urcontrol.conf": urc.replace(b"a = [0.0, -0.425", b"a = [0.0, -zero")}),
+        Case("UR files", "a [DH] list of 5", ur,
+             {**urf, "urcontrol.conf": urc.replace(b"a = [0.0, -0.425, ", b"a = [-0.425, ")}),
+        Case("UR files", "calibration.conf is binary", ur, {**urf, "calibration.conf": rng.bytes(400)}),
+        Case("UR files", "calibration.conf without [mounting]", ur,
+             {**urf, "calibration.conf": calc.replace(b"[mounting]", b"[mount]")}),
+        Case("URDF", "a tip link that is not in the URDF", cal("data.csv", "arm.urdf", "--tip", "tool9"),
+             {**rf, "arm.urdf": urdf}),
+        Case("URDF", "a URDF joint without its child", cal("data.csv", "arm.urdf", "--tip", "kinecal_tool"),
+             {**rf, "arm.urdf": urdf.replace(b'<child link="q3_link" />', b"", 1)}),
+        Case("URDF", "a URDF joint with a word in its axis", cal("data.csv", "arm.urdf", "--tip", "kinecal_tool"),
+             {**rf, "arm.urdf": urdf.replace(b'<axis xyz="0 0 1.0"', b'<axis xyz="0 0 one"', 1)}),
+        Case("joint file", "compensate: NaN joint", comp, {**cf, "joints.csv": jmut(1, 2, "nan")}, out="out.csv"),
+        Case("joint file", "compensate: a word for a joint", comp, {**cf, "joints.csv": jmut(1, 2, "abc")},
+             out="out.csv"),
+        Case("joint file", "compensate: a joint column missing", comp,
+             {**cf, "joints.csv": _csv(["q1", "q2", "q3", "q4", "q5"], [r[:5] for r in jb])}, out="out.csv"),
+        Case("joint file", "compensate: a short row", comp,
+             {**cf, "joints.csv": joints.replace(b"\n", b",\n", 2).replace(b",\n", b"\n", 1)}, out="out.csv"),
+        Case("joint file", "plan --predict: binary pose file",
+             ["plan", "--robot", "ur5", "--predict", "poses.csv"], {"poses.csv": rng.bytes(200)}, out=None),
+        Case("joint file", "plan --predict: a column twice",
+             ["plan", "--robot", "ur5", "--predict", "poses.csv"],
+             {"poses.csv": _csv(["q1", "q2", "q3", "q4", "q5", "q6", "q1"], [r[:6] + [r[0]] for r in jb])},
+             out=None),
     ]
     # -- other commands
     C += [

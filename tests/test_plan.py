@@ -252,7 +252,7 @@ def test_read_joints_errors_and_units(tmp_path):
     f.write_text("q1,q2,q3,q4,q5,q6,x\n90,0,0,0,0,0,1\n")
     np.testing.assert_allclose(P.read_joints(f, robot, joint_unit="deg")[0, 0], math.pi / 2)
     f.write_text("q1,q2,q3\n1,2,3\n")
-    with pytest.raises(kinecal.InputError, match=r"q\.csv: line 1: missing joint column 'q4'"):
+    with pytest.raises(kinecal.InputError, match=r"q\.csv: line 1: the robot 'ur10e' has 6 joints .* joint columns q1, q2, q3$"):
         P.read_joints(f, robot)
     f.write_text("q1,q2,q3,q4,q5,q6\n1,2,3,4,5,abc\n")
     with pytest.raises(kinecal.InputError, match=r"line 2: column 'q6': 'abc' is not a number"):

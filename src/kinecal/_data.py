@@ -160,6 +160,117 @@ def _looks_numeric(cell):
     return True
 
 
+class _Table:
+    """A validated CSV table: header names and units, column lookup, columns as numbers."""
+
+    def __init__(self, path, text, robot, columns, length_unit, joint_unit):
+        from ._io import read_text
+        if length_unit not in LENGTH_UNITS:
+            raise InputError(f"unknown length unit {length_unit!r} (m, mm or cm)")
+        if joint_unit not in ("rad", "deg"):
+            raise InputError(f"unknown joint unit {joint_unit!r} (rad or deg)")
+        self.path, self.robot = path, robot
+        self.length_unit, self.joint_unit = length_unit, joint_unit
+        self.header, self.body = _read_table(path, read_text(path) if text is None else text)
+        self.names, self.units = map(list, zip(*(_split_unit(h) for h in self.header)))
+        self.lines = np.array([ln for ln, _ in self.body])
+        self.columns = dict(columns or {})
+        self.aliases = {}
+        if robot.n_joints == 6:  # the UR pendant's joint names stand for q1..q6 where absent
+            lowered = {nm.lower() for nm in self.names}
+            for urname, j in UR_PENDANT_JOINTS.items():
+                if robot.joint_names[j - 1].lower() not in lowered:
+                    self.aliases[robot.joint_names[j - 1]] = urname
+
+    def col(self, key, required=True):
+        """The index of the column giving ``key``; InputError when missing or given twice."""
+        names, target = self.names, str(self.columns.get(key, key))
+        hits = [i for i, nm in enumerate(names) if nm.lower() == target.lower()]
+        if len(hits) > 1 and sum(names[i] == target for i in hits) == 1 and target in self.columns.values():
+            hits = [i for i in hits if names[i] == target]  # an explicit mapping is exact
+        if not hits and key in self.aliases:
+            hits = [i for i, nm in enumerate(names) if nm.lower() == self.aliases[key]]
+        if len(hits) > 1:
+            raise InputError(f"{self.path}: line 1: columns {', '.join(str(i + 1) for i in hits)} "
+                             f"({', '.join(repr(self.header[i].strip()) for i in hits)}) all give {target!r}")
+        if hits:
+            return hits[0]
+        if required:
+            raise InputError(f"{self.path}: line 1: missing column {target!r}{_suggest(target, names)}")
+        return None
+
+    def joint_cols(self):
+        """The robot's joint columns, with a message naming both joint sets on a mismatch."""
+        robot, names, n = self.robot, self.names, self.robot.n_joints
+        present = [nm for nm in names if re.fullmatch(r"q\d+", nm)]
+        jcols = []
+        for jn in robot.joint_names:
+            try:
+                jcols.append(self.col(jn))
+            except InputError:
+                if present and jn not in names and jn not in self.columns and not _suggest(jn, names):
+                    raise InputError(f"{self.path}: line 1: the robot {robot.name!r} has {n} joints "
+                                     f"({', '.join(robot.joint_names)}) but the file has joint columns "
+                                     f"{', '.join(present)}") from None
+                raise
+        extra_q = [nm for nm in present if int(nm[1:]) > n]
+        if extra_q and all(re.fullmatch(r"q\d+", jn) for jn in robot.joint_names):
+            raise InputError(f"{self.path}: line 1: the robot {robot.name!r} has {n} joints but the "
+                             f"file has joint columns up to {extra_q[-1]}")
+        return jcols
+
+    def scale(self, i, kind):
+        """SI factor of column ``i`` holding a ``length``, ``joint`` or ``rotation`` value."""
+        unit = self.units[i]
+        where = f"{self.path}: line 1: column {self.header[i]!r}"
+        if kind == "length":
+            unit = unit or self.length_unit
+            if unit not in LENGTH_UNITS:
+                raise InputError(f"{where}: unknown length unit {unit!r}")
+            return LENGTH_UNITS[unit]
+        unit = unit or (self.joint_unit if kind == "joint" else "rad")
+        if unit not in ANGLE_UNITS:
+            raise InputError(f"{where}: unknown angle unit {unit!r}")
+        return ANGLE_UNITS[unit]
+
+    def values(self, c, kind, mask=None):
+        """Column ``c`` as SI numbers, shape (M,) (or the rows of ``mask``)."""
+        from ._validate import column_numbers
+        cells = [row[c] for _, row in self.body]
+        ln = self.lines
+        if mask is not None:
+            cells = [cell for cell, m in zip(cells, mask) if m]
+            ln = self.lines[mask]
+        return column_numbers(cells, self.path, self.header[c].strip(), ln) * self.scale(c, kind)
+
+    def joints(self, jcols):
+        """The joint columns as an array, shape (M, n), SI."""
+        kinds = ["joint" if t is JointType.REVOLUTE else "length" for t in self.robot.joint_types]
+        return np.column_stack([self.values(c, k) for c, k in zip(jcols, kinds)])
+
+
+def read_joint_table(path, robot, *, joint_unit="rad", text=None, columns=None):
+    """Joint values from a CSV file with the robot's joint columns (other columns ignored),
+    validated as :func:`read_measurements` validates them.
+
+    Returns
+    -------
+    q : array, shape (M, n), SI units
+    lines : array, shape (M,), the file line of each row
+    """
+    t = _Table(path, text, robot, columns, "m", joint_unit)
+    jcols = t.joint_cols()
+    _check_distinct(t, jcols)
+    return t.joints(jcols), t.lines
+
+
+def _check_distinct(t, used):
+    used = [c for c in used if c is not None]
+    if len(set(used)) != len(used):
+        dup = next(c for c in used if used.count(c) > 1)
+        raise InputError(f"{t.path}: line 1: column {t.header[dup].strip()!r} is mapped to two quantities")
+
+
 def read_measurements(path, robot, *, length_unit="m", joint_unit="rad", columns=None,
                       text=None) -> Measurements:
     """Measurements from a CSV file (INTERFACE.md), validated.
@@ -181,102 +292,25 @@ def read_measurements(path, robot, *, length_unit="m", joint_unit="rad", columns
     wrong) give a :class:`~kinecal._validate.KinecalWarning`, also listed in
     ``meta["warnings"]``.
     """
-    from ._io import read_text
-    from ._validate import column_numbers, measurement_warnings, warn
-    if length_unit not in LENGTH_UNITS:
-        raise InputError(f"unknown length unit {length_unit!r} (m, mm or cm)")
-    if joint_unit not in ("rad", "deg"):
-        raise InputError(f"unknown joint unit {joint_unit!r} (rad or deg)")
-    if text is None:
-        text = read_text(path)
-    header, body = _read_table(path, text)
-    names, units = [], []
-    for h in header:
-        nm, un = _split_unit(h)
-        names.append(nm)
-        units.append(un)
-    n = robot.n_joints
-    aliases = {}
-    if n == 6:  # the UR pendant's joint names stand for q1..q6 where those are absent
-        lowered = {nm.lower() for nm in names}
-        for urname, j in UR_PENDANT_JOINTS.items():
-            if robot.joint_names[j - 1].lower() not in lowered:
-                aliases[robot.joint_names[j - 1]] = urname
-    columns = dict(columns or {})
-
-    def col(key, required=True):
-        target = str(columns.get(key, key))
-        hits = [i for i, nm in enumerate(names) if nm.lower() == target.lower()]
-        if len(hits) > 1 and sum(names[i] == target for i in hits) == 1 and target in columns.values():
-            hits = [i for i in hits if names[i] == target]  # an explicit mapping is exact
-        if not hits and key in aliases:
-            hits = [i for i, nm in enumerate(names) if nm.lower() == aliases[key]]
-        if len(hits) > 1:
-            raise InputError(f"{path}: line 1: columns {', '.join(str(i + 1) for i in hits)} "
-                             f"({', '.join(repr(header[i].strip()) for i in hits)}) all give {target!r}")
-        if hits:
-            return hits[0]
-        if required:
-            raise InputError(f"{path}: line 1: missing column {target!r}{_suggest(target, names)}")
-        return None
-
-    present = [nm for nm in names if re.fullmatch(r"q\d+", nm)]
-    jcols = []
-    for jn in robot.joint_names:
-        try:
-            jcols.append(col(jn))
-        except InputError:
-            if present and jn not in names and jn not in columns and not _suggest(jn, names):
-                raise InputError(f"{path}: line 1: the robot {robot.name!r} has {n} joints "
-                                 f"({', '.join(robot.joint_names)}) but the file has joint columns "
-                                 f"{', '.join(present)}") from None
-            raise
-    extra_q = [nm for nm in present if int(nm[1:]) > n]
-    if extra_q and all(re.fullmatch(r"q\d+", jn) for jn in robot.joint_names):
-        raise InputError(f"{path}: line 1: the robot {robot.name!r} has {n} joints but the file "
-                         f"has joint columns up to {extra_q[-1]}")
-    pcols = [col(k) for k in ("x", "y", "z")]
-    rcols = [col(k, required=False) for k in ("rx", "ry", "rz")]
+    from ._validate import measurement_warnings, warn
+    t = _Table(path, text, robot, columns, length_unit, joint_unit)
+    jcols = t.joint_cols()
+    pcols = [t.col(k) for k in ("x", "y", "z")]
+    rcols = [t.col(k, required=False) for k in ("rx", "ry", "rz")]
     if any(c is not None for c in rcols) and not all(c is not None for c in rcols):
         missing = [k for k, c in zip(("rx", "ry", "rz"), rcols) if c is None]
         raise InputError(f"{path}: line 1: orientation needs rx, ry and rz; missing {', '.join(missing)}")
     has_rot_cols = rcols[0] is not None
-    sp_col = col("sigma_p", required=False)
-    sr_col = col("sigma_r", required=False)
-    used = [c for c in jcols + pcols + rcols + [sp_col, sr_col] if c is not None]
-    if len(set(used)) != len(used):
-        dup = next(c for c in used if used.count(c) > 1)
-        raise InputError(f"{path}: line 1: column {header[dup].strip()!r} is mapped to two quantities")
-
-    def scale(i, kind):
-        unit = units[i]
-        if kind == "length":
-            unit = unit or length_unit
-            if unit not in LENGTH_UNITS:
-                raise InputError(f"{path}: line 1: column {header[i]!r}: unknown length unit {unit!r}")
-            return LENGTH_UNITS[unit]
-        unit = unit or (joint_unit if kind == "joint" else "rad")
-        if unit not in ANGLE_UNITS:
-            raise InputError(f"{path}: line 1: column {header[i]!r}: unknown angle unit {unit!r}")
-        return ANGLE_UNITS[unit]
-
-    lines = np.array([ln for ln, _ in body])
-
-    def values(c, kind, mask=None):
-        cells = [row[c] for _, row in body]
-        ln = lines
-        if mask is not None:
-            cells = [cell for cell, m in zip(cells, mask) if m]
-            ln = lines[mask]
-        return column_numbers(cells, path, header[c].strip(), ln) * scale(c, kind)
-
-    jkinds = ["joint" if robot.joint_types[k] is JointType.REVOLUTE else "length" for k in range(n)]
-    Q = np.column_stack([values(c, kind) for c, kind in zip(jcols, jkinds)])
-    P = np.column_stack([values(c, "length") for c in pcols])
-    M = len(body)
+    sp_col = t.col("sigma_p", required=False)
+    sr_col = t.col("sigma_r", required=False)
+    _check_distinct(t, jcols + pcols + rcols + [sp_col, sr_col])
+    lines = t.lines
+    Q = t.joints(jcols)
+    P = np.column_stack([t.values(c, "length") for c in pcols])
+    M = len(lines)
     rot = has = None
     if has_rot_cols:
-        filled = np.array([[bool(row[c].strip()) for c in rcols] for _, row in body]).reshape(M, 3)
+        filled = np.array([[bool(row[c].strip()) for c in rcols] for _, row in t.body]).reshape(M, 3)
         partial = np.flatnonzero(filled.any(axis=1) & ~filled.all(axis=1))
         if len(partial):
             raise InputError(f"{path}: line {lines[partial[0]]}: rx, ry and rz must be given together "
@@ -284,15 +318,15 @@ def read_measurements(path, robot, *, length_unit="m", joint_unit="rad", columns
         has = filled.all(axis=1)
         Rv = np.zeros((M, 3))
         if has.any():
-            Rv[has] = np.column_stack([values(c, "rotation", has) for c in rcols])
+            Rv[has] = np.column_stack([t.values(c, "rotation", has) for c in rcols])
         rot = matrix_from_rotvec(Rv)
     sig = {}
     for key, c, kind in (("sigma_p", sp_col, "length"), ("sigma_r", sr_col, "rotation")):
         if c is not None:
-            v = values(c, kind)
+            v = t.values(c, kind)
             bad = np.flatnonzero(~(v > 0))
             if len(bad):
-                raise InputError(f"{path}: line {lines[bad[0]]}: column {header[c].strip()!r}: "
+                raise InputError(f"{path}: line {lines[bad[0]]}: column {t.header[c].strip()!r}: "
                                  f"{key} must be positive")
             sig[key] = v
     meta = {"length_unit": length_unit, "joint_unit": joint_unit, "warnings": []}

@@ -370,8 +370,12 @@ def predict_accuracy(robot, q, *, holdout=None, n_holdout=2000, rng=None, free=N
     """
     q = np.asarray(q, dtype=float)
     constraints = constraints or Constraints()
+    _check_noise(sigma_p, sigma_r, n_holdout)
     if holdout is None:
-        holdout, _ = feasible_configurations(robot, n_holdout, np.random.default_rng(rng), constraints)
+        holdout, drawn = feasible_configurations(robot, n_holdout, np.random.default_rng(rng), constraints)
+        if not len(holdout):
+            raise InputError(f"no configuration in {drawn} random draws within the joint limits "
+                             "meets the constraints: nowhere to predict the error")
     _, J = identification_jacobian(robot, q, orientation=orientation)
     names = _candidates(robot, free, fix)
     Jall = weighted_jacobian(robot, q, robot.param_names, sigma_p=sigma_p, sigma_r=sigma_r,
@@ -388,6 +392,14 @@ def predict_accuracy(robot, q, *, holdout=None, n_holdout=2000, rng=None, free=N
     M = U.T @ U
     return Accuracy(rms, mean, std, ident.identified, dict(ident.unidentifiable),
                     _criterion_value(M, "D", None), observability_indices(U, len(q)))
+
+
+def _check_noise(sigma_p, sigma_r, n_holdout):
+    for k, v in (("sigma_p", sigma_p), ("sigma_r", sigma_r)):
+        if not (v > 0 and math.isfinite(v)):
+            raise InputError(f"{k}: the noise must be positive, got {v!r}")
+    if not (isinstance(n_holdout, (int, np.integer)) and n_holdout >= 1):
+        raise InputError(f"holdout: expected a positive whole number of configurations, got {n_holdout!r}")
 
 
 def _compress(J):
@@ -724,9 +736,7 @@ def plan_poses(robot, n, *, rng=None, candidates=10000, free=None, fix=(), orien
         raise InputError(f"poses: expected a positive whole number, got {n!r}")
     if not (isinstance(candidates, (int, np.integer)) and candidates >= n):
         raise InputError(f"candidates: expected a whole number of at least the poses ({n}), got {candidates!r}")
-    for k, v in (("sigma_p", sigma_p), ("sigma_r", sigma_r)):
-        if not (v > 0 and math.isfinite(v)):
-            raise InputError(f"{k}: the noise must be positive, got {v!r}")
+    _check_noise(sigma_p, sigma_r, n_holdout)
     keep = np.zeros((0, robot.n_joints)) if keep is None else np.asarray(keep, dtype=float)
     if keep.ndim != 2 or keep.shape[1] != robot.n_joints or not np.all(np.isfinite(keep)):
         raise InputError(f"keep: expected finite joints of shape (K, {robot.n_joints}), got {keep.shape}")
@@ -742,7 +752,7 @@ def plan_poses(robot, n, *, rng=None, candidates=10000, free=None, fix=(), orien
                          f"draws within the joint limits; {n} poses are needed (configurations "
                          f"meeting each constraint: {passing})")
     Qh, _ = feasible_configurations(robot, n_holdout, gen, constraints)
-    T, J = identification_jacobian(robot, Q, orientation=orientation)
+    _, J = identification_jacobian(robot, Q, orientation=orientation)
     Jall = weighted_jacobian(robot, Q, robot.param_names, sigma_p=sigma_p, sigma_r=sigma_r,
                              orientation=orientation, J=J)
     ident = identifiability(robot, None, _candidates(robot, free, fix), J=_compress(Jall))
@@ -794,64 +804,15 @@ def plan_poses(robot, n, *, rng=None, candidates=10000, free=None, fix=(), orien
 # -- joint files -------------------------------------------------------------------------------
 def read_joints(path, robot, *, joint_unit="rad") -> np.ndarray:
     """Joint configurations from a CSV file with the robot's joint columns (``q1..qn``);
-    other columns (a measurement file's ``x, y, z``) are ignored.
+    other columns (a measurement file's ``x, y, z``) are ignored. Validated where every CSV
+    is (:func:`kinecal._data.read_joint_table`, docs/reliability.md).
 
     Returns
     -------
     q : array, shape (M, n), SI units
     """
-    from ._data import ANGLE_UNITS, _split_unit
-    from ._io import read_text
-    if joint_unit not in ("rad", "deg"):
-        raise InputError(f"unknown joint unit {joint_unit!r} (rad or deg)")
-    reader = csv.reader(io.StringIO(read_text(path)))
-    try:
-        header = next(reader)
-    except csv.Error as exc:
-        raise InputError(f"{path}: line 1: not valid CSV ({exc})") from None
-    names, units = zip(*(_split_unit(h) for h in header))
-    lookup = {}
-    for i, nm in enumerate(names):
-        lookup.setdefault(nm, i)
-        lookup.setdefault(nm.lower(), i)
-    cols, scales = [], []
-    for jn, jt in zip(robot.joint_names, robot.joint_types):
-        i = lookup.get(jn, lookup.get(jn.lower()))
-        if i is None:
-            raise InputError(f"{path}: line 1: missing joint column {jn!r} (robot {robot.name!r} "
-                             f"has {', '.join(robot.joint_names)})")
-        cols.append(i)
-        if jt is JointType.PRISMATIC:
-            from ._data import LENGTH_UNITS
-            scales.append(LENGTH_UNITS.get(units[i] or "m", None))
-        else:
-            scales.append(ANGLE_UNITS.get(units[i] or joint_unit, None))
-        if scales[-1] is None:
-            raise InputError(f"{path}: line 1: column {header[i]!r}: unknown unit {units[i]!r}")
-    out = []
-    line = 1
-    try:
-        for line, row in enumerate(reader, start=2):
-            if not row or all(not c.strip() for c in row):
-                continue
-            if len(row) != len(header):
-                raise InputError(f"{path}: line {line}: {len(row)} cells, the header has {len(header)}")
-            vals = []
-            for c, s in zip(cols, scales):
-                try:
-                    v = float(row[c])
-                except ValueError:
-                    raise InputError(f"{path}: line {line}: column {header[c].strip()!r}: "
-                                     f"{row[c]!r} is not a number") from None
-                if not math.isfinite(v):
-                    raise InputError(f"{path}: line {line}: column {header[c].strip()!r}: not finite")
-                vals.append(v * s)
-            out.append(vals)
-    except csv.Error as exc:
-        raise InputError(f"{path}: line {line}: not valid CSV ({exc})") from None
-    if not out:
-        raise InputError(f"{path}: no data rows after the header")
-    return np.array(out)
+    from ._data import read_joint_table
+    return read_joint_table(path, robot, joint_unit=joint_unit)[0]
 
 
 def write_joints(path, robot, q) -> None:
