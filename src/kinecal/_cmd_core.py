@@ -224,10 +224,9 @@ def parameter_table(result) -> str:
     return format_table(["parameter", "nominal", "identified", "correction", "std error", "unit"], rows)
 
 
-def held_table(result, skip_user=False) -> str:
+def held_table(result) -> str:
     """Parameters held at their given values, with the reason."""
-    rows = [[n, why] for n, why in result.unidentifiable.items()
-            if not (skip_user and why == "held by the user")]
+    rows = [[n, why] for n, why in result.unidentifiable.items()]
     return format_table(["held parameter", "why"], rows, left=2) if rows else "(none)"
 
 
@@ -306,6 +305,9 @@ def cmd_calibrate(args):
                              f"{len(fit_idx)} to fit and {len(ho_idx)} to check")
     fit = data.subset(fit_idx) if len(ho_idx) else data
     held = data.subset(ho_idx) if len(ho_idx) else None
+    if args.cv is not None and not 2 <= args.cv <= len(fit):
+        from ._errors import InputError
+        raise InputError(f"--cv {args.cv}: needs 2 <= K <= the number of rows fitted ({len(fit)})")
     kwargs = dict(fix=[s for s in (args.fix or "").split(",") if s.strip()],
                   free=candidate_parameters(robot, args.model), method=args.method, loss=args.loss,
                   prior_sigma_length=None if args.prior_sigma_mm is None else args.prior_sigma_mm * 1e-3,
@@ -346,34 +348,39 @@ def cmd_calibrate(args):
         warn(_rows_of_file(w, fit_idx))
     if args.json:
         print_json(summary)
-        return 0
-    print(f"kinecal calibrate: {len(fit)} rows of {args.data}"
-          f"{f' ({fit.n_rotation} with orientation)' if fit.n_rotation else ''}, robot {robot.name}, "
-          f"model {args.model}, method {args.method}, loss {args.loss}")
-    if res.registration:
-        print(f"start: {res.registration}")
-    print(f"identified {len(res.identified)} of {len(robot.param_names)} parameters "
-          f"(rank {res.rank}, condition number {res.condition_number:.3g} of the scaled Jacobian)\n")
-    print(parameter_table(res))
-    print("\nheld at their given values (not estimated):")
-    print(held_table(res))
-    print()
-    used = res.used_rows if res.used_rows is not None else slice(None)
-    print(_error_line(f"fit rows ({len(res.errors_after[used])}), before", res.errors_before[used]))
-    print(_error_line(f"fit rows ({len(res.errors_after[used])}), after ", res.errors_after[used]))
-    if "mean_deg" in summary:
-        print(f"orientation after: mean {summary['mean_deg']:.4f} deg, max {summary['max_deg']:.4f} deg")
-    if summary["outliers"]:
-        print(f"outliers (0-based rows): {', '.join(map(str, summary['outliers']))}")
-    if held is not None:
-        print(f"held-out rows ({summary['holdout_n']}, seed {seed}): mean {summary['holdout_before_mean_mm']:.4f}"
-              f" -> {summary['holdout_mean_mm']:.4f} mm, max {summary['holdout_before_max_mm']:.4f} -> "
-              f"{summary['holdout_max_mm']:.4f} mm")
-    if args.cv:
-        print(f"{args.cv}-fold cross-validation (seed {seed}): mean {summary['cv_mean_mm']:.4f} mm, "
-              f"rms {summary['cv_rms_mm']:.4f} mm, max {summary['cv_max_mm']:.4f} mm")
-    print(f"wrote {args.out}" + (f" and {args.report}" if args.report else ""))
+    else:
+        print(calibration_text(args, robot, fit, res, summary))
     return 0
+
+
+def calibration_text(args, robot, fit, res, summary) -> str:
+    """The human output of ``calibrate``: parameters, held ones, errors, what was written."""
+    s = summary
+    out = [f"kinecal calibrate: {len(fit)} rows of {args.data}"
+           f"{f' ({fit.n_rotation} with orientation)' if fit.n_rotation else ''}, robot {robot.name}, "
+           f"model {args.model}, method {args.method}, loss {args.loss}"]
+    if res.registration:
+        out.append(f"start: {res.registration}")
+    out += [f"identified {len(res.identified)} of {len(robot.param_names)} parameters "
+            f"(rank {res.rank}, condition number {res.condition_number:.3g} of the scaled Jacobian)", "",
+            parameter_table(res), "", "held at their given values (not estimated):", held_table(res), ""]
+    used = res.used_rows if res.used_rows is not None else slice(None)
+    n = len(res.errors_after[used])
+    out.append(_error_line(f"fit rows ({n}), before", res.errors_before[used]))
+    out.append(_error_line(f"fit rows ({n}), after ", res.errors_after[used]))
+    if "mean_deg" in s:
+        out.append(f"orientation after: mean {s['mean_deg']:.4f} deg, max {s['max_deg']:.4f} deg")
+    if s["outliers"]:
+        out.append(f"outliers (0-based rows): {', '.join(map(str, s['outliers']))}")
+    if "holdout_n" in s:
+        out.append(f"held-out rows ({s['holdout_n']}, seed {s['seed']}): mean {s['holdout_before_mean_mm']:.4f}"
+                   f" -> {s['holdout_mean_mm']:.4f} mm, max {s['holdout_before_max_mm']:.4f} -> "
+                   f"{s['holdout_max_mm']:.4f} mm")
+    if "cv_k" in s:
+        out.append(f"{s['cv_k']}-fold cross-validation (seed {s['seed']}): mean {s['cv_mean_mm']:.4f} mm, "
+                   f"rms {s['cv_rms_mm']:.4f} mm, max {s['cv_max_mm']:.4f} mm")
+    out.append(f"wrote {args.out}" + (f" and {args.report}" if args.report else ""))
+    return "\n".join(out)
 
 
 # -- evaluate -----------------------------------------------------------------------------------
