@@ -20,7 +20,6 @@ identified parameters (``J_w`` the noise-weighted Jacobian of the pose set).
 
 from __future__ import annotations
 
-import csv
 import io
 import math
 import time
@@ -31,7 +30,6 @@ import numpy as np
 from ._errors import InputError
 from ._identify import identifiability
 from ._kinematics import identification_jacobian, joint_frames
-from ._model import JointType
 from ._simulate import random_configurations
 
 DEFAULT_SIGMA_P = 2.5e-5            # m per axis: a laser tracker
