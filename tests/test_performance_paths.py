@@ -7,7 +7,8 @@
   differences, every column;
 - the identifiability on the QR factor of a tall Jacobian equals the one on the Jacobian;
 - the registration that iterates numbers equals the one that built robots each iteration;
-- a calibration through ``rebind`` equals one that rebuilds a ``Robot`` per evaluation.
+- a calibration through ``rebind`` equals one that rebuilds a ``Robot`` per evaluation;
+- ``import kinecal`` is lazy (no numpy) and every public name still resolves.
 """
 
 from __future__ import annotations
@@ -182,3 +183,15 @@ def test_calibration_through_rebind_equals_rebuilding_robots(monkeypatch):
     assert fast.identified == slow.identified
     np.testing.assert_array_equal(fast.robot.params, slow.robot.params)
     assert fast.nfev == slow.nfev
+
+
+def test_import_is_lazy_and_every_public_name_resolves():
+    import subprocess
+    import sys
+    code = ("import sys, kinecal; assert 'numpy' not in sys.modules, 'numpy imported'; "
+            "names = [n for n in kinecal.__all__ if getattr(kinecal, n, None) is None]; "
+            "assert not names, names; assert sorted(dir(kinecal)) == dir(kinecal); print('ok')")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0 and out.stdout.strip() == "ok", out.stderr
+    with pytest.raises(AttributeError, match="no attribute 'not_a_name'"):
+        kinecal.not_a_name  # noqa: B018

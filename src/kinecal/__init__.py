@@ -6,27 +6,48 @@
     (4, 4)
 """
 
-from ._data import Measurements, read_measurements, write_measurements
 from ._errors import ComputationError, InputError, KinecalError
-from ._evaluate import (cross_validate, evaluate, predicted_position_std, predicted_workspace_error,
-                        split_holdout)
-from ._identify import (CalibrationResult, Identifiability, calibrate, identifiability,
-                        register_frames, residuals, row_errors)
-from ._kinematics import forward_kinematics, identification_jacobian, joint_frames
-from ._model import Convention, Element, JointType, Motion, Robot, dh_robot, dh_rows
-from ._robotfile import dumps_robot, load_robot, save_robot
-from ._robots import BUILTIN as _BUILTIN
-from ._report import write_report
-from ._urdf import load_urdf, write_urdf
-from ._errormodels import candidate_parameters, dh_from_chain
-from ._simulate import random_configurations, random_robot, simulate_measurements
 
 __version__ = "0.1.0"
+
+# The public names and the private modules they live in. They are imported on first use
+# (PEP 562), so that ``import kinecal`` and ``kinecal --help`` do not load numpy, scipy and
+# every module (docs/performance.md); ``from kinecal import X`` works as usual.
+_EXPORTS = {
+    "._data": ("Measurements", "read_measurements", "write_measurements"),
+    "._evaluate": ("cross_validate", "evaluate", "predicted_position_std",
+                   "predicted_workspace_error", "split_holdout"),
+    "._identify": ("CalibrationResult", "Identifiability", "calibrate", "identifiability",
+                   "register_frames", "residuals", "row_errors"),
+    "._kinematics": ("forward_kinematics", "identification_jacobian", "joint_frames"),
+    "._model": ("Convention", "Element", "JointType", "Motion", "Robot", "dh_robot", "dh_rows"),
+    "._robotfile": ("dumps_robot", "load_robot", "save_robot"),
+    "._report": ("write_report",),
+    "._simulate": ("random_configurations", "random_robot", "simulate_measurements"),
+    "._urdf": ("load_urdf", "write_urdf"),
+    "._errormodels": ("candidate_parameters", "dh_from_chain"),
+}
+_WHERE = {name: module for module, names in _EXPORTS.items() for name in names}
+
+
+def __getattr__(name):
+    module = _WHERE.get(name)
+    if module is None:
+        raise AttributeError(f"module 'kinecal' has no attribute {name!r}")
+    import importlib
+    value = getattr(importlib.import_module(module, __name__), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__():
+    return sorted(set(globals()) | set(_WHERE))
 
 
 def builtin_names():
     """Names of the built-in robots."""
-    return sorted(_BUILTIN)
+    from ._robots import BUILTIN
+    return sorted(BUILTIN)
 
 
 __all__ = [
