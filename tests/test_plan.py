@@ -213,6 +213,14 @@ def test_infeasible_constraints_name_the_constraint(robot):
         P.plan_poses(robot, 10, rng=1, criterion="E")
 
 
+def test_full_pose_planning_identifies_the_tool_orientation(robot):
+    res = P.plan_poses(robot, 8, rng=13, candidates=800, n_holdout=200, orientation=True)
+    assert {"tool.yaw", "tool.pitch", "tool.roll"} <= set(res.identified)
+    pos = P.plan_poses(robot, 12, rng=13, candidates=800, n_holdout=200)
+    assert len(res.identified) > len(pos.identified)
+    assert np.isfinite(res.predicted_mean) and res.predicted_mean > 0
+
+
 @pytest.mark.parametrize("criterion", ["A", "I"])
 def test_other_criteria_plan_well(robot, criterion):
     res = P.plan_poses(robot, 15, rng=11, candidates=1000, n_holdout=300, criterion=criterion)
@@ -283,6 +291,10 @@ def test_cli_plan_predict_and_errors(tmp_path, capsys):
                  "--holdout", "200", "--seed", "1"]) == 0
     text = capsys.readouterr().out
     assert "predicted held-out position error at noise 0.02 mm" in text and "O1" in text
+    assert main(["plan", "--robot", "ur10e", "--predict", str(out), "--holdout", "200",
+                 "--seed", "1", "--json"]) == 0
+    pred = json.loads(capsys.readouterr().out)
+    assert pred["n"] == 10 and pred["seed"] == 1 and pred["predicted_mean_mm"] > 0
     # extend the set
     more = tmp_path / "more.csv"
     assert main(["plan", "--robot", "ur10e", "--poses", "4", "--out", str(more), "--keep", str(out),
