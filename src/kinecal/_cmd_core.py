@@ -280,7 +280,8 @@ def cmd_calibrate(args):
     from ._errormodels import candidate_parameters
     from ._evaluate import cross_validate, split_holdout
     from ._identify import calibrate
-    from ._robotfile import save_robot
+    from ._io import write_atomic
+    from ._robotfile import dumps_robot
 
     if args.holdout is not None:
         _check_fraction(args.holdout, "--holdout")
@@ -333,17 +334,18 @@ def cmd_calibrate(args):
         summary.update({"cv_k": cv["k"], "cv_mean_mm": cv["mean_mm"], "cv_rms_mm": cv["rms_mm"],
                         "cv_max_mm": cv["max_mm"], "cv_folds": cv["folds"]})
     prov = provenance(args, [("data", args.data), ("robot", args.robot)], seed=seed)
-    if args.report:
-        from ._report import write_report
-        with progress("writing the report"):
-            write_report(args.report, res, holdout=held, data=fit, provenance=prov)
     calib = {k: summary[k] for k in ("rank", "rms_mm", "mean_mm", "max_mm", "method", "loss", "model")}
     calib.update({"n": len(fit), "identified": list(res.identified),
                   "data": prov["files"], "kinecal_version": __version__, "created_utc": prov["created_utc"]})
     for k in ("holdout_n", "holdout_mean_mm", "holdout_max_mm", "seed"):
         if k in summary:
             calib[k] = summary[k]
-    save_robot(res.robot, args.out, calibration=_jsonable(calib))
+    robot_text = dumps_robot(res.robot, calibration=_jsonable(calib))  # fails before anything is written
+    if args.report:
+        from ._report import write_report
+        with progress("writing the report"):
+            write_report(args.report, res, holdout=held, data=fit, provenance=prov)
+    write_atomic(args.out, robot_text)
     for w in res.warnings:
         warn(_rows_of_file(w, fit_idx))
     if args.json:
@@ -408,7 +410,8 @@ def cmd_evaluate(args):
 def cmd_simulate(args):
     from ._data import write_measurements
     from ._errors import InputError
-    from ._robotfile import dict_from_robot, save_robot
+    from ._io import write_atomic
+    from ._robotfile import dict_from_robot, dumps_robot
     from ._simulate import random_configurations, random_robot, simulate_measurements
 
     if args.poses < 1:
@@ -451,11 +454,12 @@ def cmd_simulate(args):
             "outliers": [int(i) for i in data.meta["outliers"]], "outlier_mm": args.outlier_mm if args.outliers else None,
             "provenance": provenance(args, [("robot", args.robot), ("actual", args.actual)], seed=seed),
             "actual_robot": dict_from_robot(actual)}
-    write_measurements(args.out, data)
-    from ._io import write_atomic
-    write_atomic(meta_path, dumps_json(meta))
+    texts = {meta_path: dumps_json(meta)}  # every file's text first: a failure writes nothing
     if args.save_actual:
-        save_robot(actual, args.save_actual)
+        texts[args.save_actual] = dumps_robot(actual)
+    write_measurements(args.out, data)
+    for path, text in texts.items():
+        write_atomic(path, text)
     print(f"wrote {args.poses} simulated measurements of {actual.name if args.actual else robot.name}"
           f"{' (perturbed)' if perturbation else ''} to {args.out} (seed {seed}, noise {args.noise_mm} mm"
           f"{f', {args.noise_deg} deg' if args.orientation else ''}); how: {meta_path}"

@@ -159,14 +159,16 @@ def write_demo(demo: Demo, folder, provenance) -> list:
     from ._cmd_core import dumps_json
     from ._io import write_atomic
     from ._report import write_report
-    from ._robotfile import save_robot
+    from ._robotfile import dumps_robot
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     s = summary(demo)
     paths = [folder / "report.html", folder / "calibrated.yaml", folder / "summary.json"]
-    write_report(paths[0], demo.result, holdout=demo.holdout, data=demo.fit, provenance=provenance)
     calib = {k: s[k] for k in ("seed", "noise_mm", "poses", "holdout", "rank", "before_mean_mm",
                                "after_mean_mm", "after_max_mm")}
-    save_robot(demo.result.robot, paths[1], calibration=calib)
-    write_atomic(paths[2], dumps_json({**s, "provenance": provenance}))
+    texts = {paths[1]: dumps_robot(demo.result.robot, calibration=calib),  # fail before writing
+             paths[2]: dumps_json({**s, "provenance": provenance})}
+    write_report(paths[0], demo.result, holdout=demo.holdout, data=demo.fit, provenance=provenance)
+    for path, text in texts.items():
+        write_atomic(path, text)
     return paths
