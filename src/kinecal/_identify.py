@@ -626,8 +626,10 @@ def _solve(nominal, start, data, candidates, held_given, method, loss, s_len, s_
         raise ComputationError(f"{data.source}: {method} ({loss} loss) did not converge after {nfev} "
                                f"evaluations ({message}); {len(idx)} parameters from {len(data)} rows, "
                                f"weighted rms {rms0:.4g} at the nominal model, {rms1:.4g} at the stop; "
-                               "try " + ("--method lm, " if method != "lm" else "") + "--loss huber or a "
-                               "starting robot closer to the real one; nothing was written")
+                               "try " + ("--method lm, " if method != "lm" else "")
+                               + ("--loss huber, " if loss == "linear" else "--loss linear, ")
+                               + "--drop-outliers or a starting robot closer to the real one; "
+                               "nothing was written")
     calibrated = model(xs)
     from ._validate import check_fit  # a local minimum far from the data is no calibration
     check_fit(calibrated, data, method, nfev, nominal)
