@@ -468,3 +468,30 @@ def test_model_and_prior_options_reach_the_fit(capsys, tmp_path):
             (("free", free), ("tight", tight))}
     assert size["tight"] < 0.1 * size["free"]  # a prior of 0.1 um holds the joints near nominal
     assert tight["rms_mm"] > 10 * free["rms_mm"]
+
+
+def test_columns_option(capsys, tmp_path, sim_csv):
+    renamed = tmp_path / "renamed.csv"
+    lines = sim_csv.read_text().splitlines(keepends=True)
+    renamed.write_text(lines[0].replace("x,y,z", "px,py,pz") + "".join(lines[1:]))
+    rc, _, err = run(capsys, "evaluate", "ur5-seed-actual", renamed)
+    assert_one_error(rc, err, "missing column 'x'")
+    rc, out, err = run(capsys, "evaluate", "ur5-seed-actual", renamed, "--json", "--columns", "x=px,y=py,z=pz")
+    assert rc == 0 and json.loads(out)["mean_mm"] < 0.1
+    rc, _, err = run(capsys, "calibrate", renamed, "--robot", "ur5-seed", "--out", tmp_path / "c.yaml",
+                     "--columns", "x=px,y")
+    assert_one_error(rc, err, "'y' is not NAME=COLUMN")
+    assert not (tmp_path / "c.yaml").exists()
+
+
+def test_tiago_held_out_day_through_the_cli(capsys, tmp_path, real_data):
+    t = real_data / "tiago-mocap"
+    common = ["--columns", "x=x1,y=y1,z=z1"]
+    out = tmp_path / "tiago.yaml"
+    rc, _, err = run(capsys, "calibrate", t / "qualisys_2021-11-30_static_postures.csv", "--robot",
+                     t / "tiago_48_schunk.urdf", "--tip", "wrist_ft_tool_link", "--model", "joint-offsets",
+                     "--out", out, *common)
+    assert rc == 0, err
+    rc, stdout, _ = run(capsys, "evaluate", out, t / "qualisys_2021-11-26_static_postures.csv", "--json", *common)
+    # FIGAROH's published held-out RMSE with joint offsets: 4.23 mm (shared/data/real/README.md)
+    assert rc == 0 and json.loads(stdout)["rms_mm"] < 4.5

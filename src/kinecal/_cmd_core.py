@@ -38,6 +38,25 @@ def add_data_args(p):
                         "(default rad)")
 
 
+def add_columns_arg(p):
+    p.add_argument("--columns", metavar="MAP",
+                   help="file columns for kinecal's names, e.g. x=x1,y=y1,z=z1 (default: the names)")
+
+
+def parse_columns(text):
+    """``"x=x1,y=y1"`` -> ``{"x": "x1", "y": "y1"}``; InputError on a malformed item."""
+    from ._errors import InputError
+    out = {}
+    for item in (text or "").split(","):
+        if not item.strip():
+            continue
+        key, sep, col = (t.strip() for t in item.partition("="))
+        if not sep or not key or not col:
+            raise InputError(f"--columns {text!r}: {item.strip()!r} is not NAME=COLUMN")
+        out[key] = col
+    return out
+
+
 def load_robot_arg(args, value=None):
     from ._robotfile import load_robot
     return load_robot(value if value is not None else args.robot, tip=args.tip, root=args.root)
@@ -45,7 +64,8 @@ def load_robot_arg(args, value=None):
 
 def load_data_arg(args, robot, path):
     from ._data import read_measurements
-    return read_measurements(path, robot, length_unit=args.length_unit, joint_unit=args.joint_unit)
+    return read_measurements(path, robot, length_unit=args.length_unit, joint_unit=args.joint_unit,
+                             columns=parse_columns(getattr(args, "columns", None)))
 
 
 def _jsonable(obj):
@@ -604,6 +624,7 @@ def register(sub):
     p.add_argument("--report", metavar="HTML", help="also write a self-contained HTML report")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     add_data_args(p)
+    add_columns_arg(p)
     p.set_defaults(func=cmd_calibrate)
 
     p = sub.add_parser("evaluate", help="errors of a model against measurements")
@@ -612,6 +633,7 @@ def register(sub):
     add_urdf_args(p)
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     add_data_args(p)
+    add_columns_arg(p)
     p.set_defaults(func=cmd_evaluate)
 
     p = sub.add_parser("simulate", help="write simulated measurements of a robot",
