@@ -7,10 +7,11 @@
 Each size: a UR5 whose joint parameters carry errors (1 mm, 0.1 deg) and whose base stands
 off (1 cm, 0.5 deg), measured at uniformly random poses with 20 um Gaussian noise per axis;
 the CSV is written, then a fresh process warms up on 60 simulated rows (imports), reads it
-and calibrates (full model, LM) while its peak resident memory is recorded (``wait4``).
+and calibrates (full model, LM; the least time of 3 runs up to 20,000 poses, 1 run at
+100,000) while its peak resident memory is recorded (``wait4``).
 "Correct" is judged against the truth, which the calibration never sees: the calibrated
-model's position error at 1,000 fresh
-poses, and the fit's rms against the noise's expected sqrt(3) * 20 um.
+model's position error at 1,000 fresh poses, and the fit's rms against the noise's
+expected sqrt(3) * 20 um.
 """
 
 from __future__ import annotations
@@ -45,8 +46,12 @@ kinecal.calibrate(robot, warm)  # warm-up: lazy imports and first calls, not tim
 t1 = time.perf_counter()
 data = read_measurements(sys.argv[1], robot)
 t2 = time.perf_counter()
-res = kinecal.calibrate(robot, data)
-t3 = time.perf_counter()
+times = []
+for _ in range(int(sys.argv[3])):  # the least of several runs: the machine's other load is noise
+    t = time.perf_counter()
+    res = kinecal.calibrate(robot, data)
+    times.append(time.perf_counter() - t)
+t3 = t2 + min(times)
 from kinecal._robotfile import save_robot
 save_robot(res.robot, sys.argv[2])
 print(json.dumps({"n": len(data), "import_s": t1 - t0, "read_s": t2 - t1, "calibrate_s": t3 - t2,
@@ -72,7 +77,9 @@ def run_size(n, folder) -> dict:
     out = Path(folder) / f"calibrated{n}.yaml"
     write_measurements(csv, data)
     t = time.perf_counter()
-    child = subprocess.Popen([sys.executable, "-c", CHILD, str(csv), str(out)], stdout=subprocess.PIPE)
+    repeat = 3 if n <= 20000 else 1
+    child = subprocess.Popen([sys.executable, "-c", CHILD, str(csv), str(out), str(repeat)],
+                             stdout=subprocess.PIPE)
     _, status, usage = os.wait4(child.pid, 0)
     wall = time.perf_counter() - t
     if status != 0:
@@ -84,7 +91,7 @@ def run_size(n, folder) -> dict:
                        - kinecal.forward_kinematics(truth, qh)[:, :3, 3], axis=1)
     e0 = np.linalg.norm(kinecal.forward_kinematics(robot, qh)[:, :3, 3]
                         - kinecal.forward_kinematics(truth, qh)[:, :3, 3], axis=1)
-    got.update({"wall_s": wall, "peak_rss_mb": usage.ru_maxrss / 1024.0,
+    got.update({"wall_s": wall, "repeat": repeat, "peak_rss_mb": usage.ru_maxrss / 1024.0,
                 "csv_mb": csv.stat().st_size / 1e6,
                 "nominal_mean_mm": float(e0.mean() * 1e3),
                 "model_mean_um": float(e.mean() * 1e6), "model_max_um": float(e.max() * 1e6),
@@ -107,8 +114,9 @@ def table(rows) -> str:
     t = np.array([r["calibrate_s"] for r in rows])
     slope = float(np.polyfit(np.log(n), np.log(t), 1)[0])
     lines.append("")
-    lines.append(f"Calibration time grows as poses^{slope:.2f} over {int(n[0]):,}-{int(n[-1]):,} poses "
-                 f"(log-log fit; 1.00 is linear). Machine: {os.cpu_count()} cores, load average "
+    lines.append(f"Calibration time (the least of {rows[0]['repeat']} runs; {rows[-1]['repeat']} at "
+                 f"{rows[-1]['n']:,}) grows as poses^{slope:.2f} over {int(n[0]):,}-{int(n[-1]):,} "
+                 f"poses (log-log fit; 1.00 is linear). Machine: {os.cpu_count()} cores, load average "
                  f"{os.getloadavg()[0]:.1f} at the end of the run.")
     return "\n".join(lines)
 

@@ -1,5 +1,5 @@
-"""Ctrl-C during a long `kinecal calibrate`: no partial output, the earlier result intact,
-the input unchanged (docs/reliability.md)."""
+"""Ctrl-C (SIGINT) or SIGTERM during a long `kinecal calibrate`: no partial output, the
+earlier result intact, the input unchanged (docs/reliability.md)."""
 
 import hashlib
 import os
@@ -8,6 +8,8 @@ import subprocess
 import sys
 import time
 from pathlib import Path
+
+import pytest
 
 import kinecal
 from kinecal._data import write_measurements
@@ -27,12 +29,21 @@ def _sha(p):
     return hashlib.sha256(Path(p).read_bytes()).hexdigest()
 
 
-def test_ctrl_c_during_calibrate_leaves_no_output_and_the_earlier_one_intact(tmp_path):
+@pytest.fixture(scope="module")
+def big(tmp_path_factory):
+    """A measurement file of ROWS simulated UR5 poses."""
     robot = kinecal.load_robot("ur5")
     truth = kinecal.random_robot(robot, SEED, base_length_sigma=5e-3, base_angle_sigma=5e-3)
     q = kinecal.random_configurations(robot, ROWS, SEED + 1)
+    path = tmp_path_factory.mktemp("big") / "big.csv"
+    write_measurements(path, kinecal.simulate_measurements(truth, q, SEED + 2, noise=2e-5))
+    return path
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
+def test_a_signal_during_calibrate_leaves_no_output_and_the_earlier_one_intact(tmp_path, big, sig):
     data = tmp_path / "big.csv"
-    write_measurements(data, kinecal.simulate_measurements(truth, q, SEED + 2, noise=2e-5))
+    data.write_bytes(big.read_bytes())
     out = tmp_path / "out.yaml"
     out.write_text("# an earlier calibration\n")
     before = {p: _sha(p) for p in (data, out)}
@@ -41,7 +52,7 @@ def test_ctrl_c_during_calibrate_leaves_no_output_and_the_earlier_one_intact(tmp
     assert child.stderr.readline().strip() == "ready"
     time.sleep(1.5)  # reading the file or calibrating
     assert child.poll() is None, "the run ended before it could be interrupted"
-    child.send_signal(signal.SIGINT)
+    child.send_signal(sig)
     rest = child.stderr.read()
     status = child.wait(timeout=60)
     lines = [ln for ln in rest.splitlines() if ln.strip()]

@@ -20,6 +20,8 @@ from kinecal._cli import main
 from kinecal._data import read_measurements
 from kinecal._robotfile import robot_from_dict
 
+from reliability_script import load
+
 # KINECAL_HYPOTHESIS_EXAMPLES=2000 for a long hunt; 20 keeps the suite fast
 SETTINGS = dict(max_examples=int(os.environ.get("KINECAL_HYPOTHESIS_EXAMPLES", 20)), deadline=None, suppress_health_check=[HealthCheck.too_slow])
 SEED = 11
@@ -94,6 +96,7 @@ def _check_cli(status, lines):
     errors = [ln for ln in lines if ln.startswith("error: ")]
     assert len(errors) == (1 if status == 2 else 0), lines
     assert all(ln.startswith(("error: ", "warning: ")) for ln in lines), lines
+    assert all(len(ln) <= 420 for ln in lines), lines  # one short line (long values cut)
     if status == 2:
         assert lines[-1].startswith("error: ")
 
@@ -180,6 +183,45 @@ def test_mutated_robot_mapping_is_read_or_refused(data):
         assert np.all(np.isfinite(robot.params))
     p = _file(yaml.safe_dump(data), ".yaml")
     _check_cli(*_cli(["show", str(p)]))
+
+
+# -- UR controller files and URDF ---------------------------------------------------------------
+UR_CONTROL, UR_CALIBRATION = load().UR_CONTROL, load().UR_CALIBRATION  # a UR5e's, cut down
+CONF_TOKENS = ["[", "]", "=", ",", "#", "\n", " ", "0x1f", "1e999", "nan", "'", '"', "(", ")", "{", "}",
+               "[DH]", "[mounting]", "a", "-", ".", "\x00", "[[[[[[[[", "]]]]"]
+
+
+@settings(**SETTINGS)
+@given(st.sampled_from(["urcontrol", "calibration"]), mutated(UR_CONTROL + UR_CALIBRATION, CONF_TOKENS))
+def test_mutated_ur_files_are_read_or_refused(which, text):
+    control, calibration = (text, UR_CALIBRATION) if which == "urcontrol" else (UR_CONTROL, text)
+    c = _file(control, ".conf")
+    k = Path(_DIR.name) / "calibration.conf"
+    k.write_text(calibration, encoding="utf-8", errors="surrogatepass")
+    out = Path(_DIR.name) / "ur.yaml"
+    _check_cli(*_cli(["import-ur", str(k), "--urcontrol", str(c), "--out", str(out)]))
+    if out.exists():
+        assert np.all(np.isfinite(kinecal.load_robot(out).params))
+        out.unlink()
+
+
+def _urdf():
+    from kinecal._urdf import urdf_text
+    return urdf_text(UR5)
+
+
+URDF_TOKENS = ["<", ">", "/", '"', "=", " ", "joint", "link", "axis", "origin", "xyz", "rpy", "0", "1", "-",
+               ".", "nan", "<!--", "-->", "&amp;", "&bogus;", "<![CDATA[", "\x00", "type=\"prismatic\""]
+
+
+@settings(**SETTINGS)
+@given(mutated(_urdf(), URDF_TOKENS))
+def test_mutated_urdf_is_read_or_refused(text):
+    p = _file(text, ".urdf")
+    robot = _api(lambda: kinecal.load_robot(p, tip="kinecal_tool"))
+    if robot is not None:
+        assert np.all(np.isfinite(robot.params))
+    _check_cli(*_cli(["show", str(p), "--tip", "kinecal_tool"]))
 
 
 # -- model round trips -------------------------------------------------------------------------

@@ -1,8 +1,6 @@
 """Bad input, faults and safe output (docs/reliability.md)."""
 
 import contextlib
-import hashlib
-import importlib.util
 import io
 import math
 import os
@@ -12,27 +10,20 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-import yaml
 
 import kinecal
 from kinecal._cli import main
-from kinecal._data import read_measurements, write_measurements
+from kinecal._data import read_measurements
 from kinecal._io import protect_inputs, read_text, write_atomic
 from kinecal._validate import KinecalWarning
+
+from reliability_script import load
 
 ROOT = Path(__file__).resolve().parents[1]
 SEED = 9
 
 
-def _table_module():
-    spec = importlib.util.spec_from_file_location("reliability_table", ROOT / "scripts" / "reliability_table.py")
-    mod = importlib.util.module_from_spec(spec)
-    sys.modules["reliability_table"] = mod
-    spec.loader.exec_module(mod)
-    return mod
-
-
-TABLE = _table_module()
+TABLE = load()
 CASES = TABLE.cases()
 
 
@@ -234,10 +225,6 @@ def test_a_fit_far_from_the_data_is_a_failure(sim):
 
 
 # -- safe output -------------------------------------------------------------------------------
-def _sha(p):
-    return hashlib.sha256(Path(p).read_bytes()).hexdigest()
-
-
 @pytest.mark.parametrize("fault", [KeyboardInterrupt, OSError(28, "No space left on device")])
 def test_an_interrupted_write_leaves_the_earlier_file(tmp_path, monkeypatch, fault):
     out = tmp_path / "out.yaml"

@@ -11,6 +11,7 @@ import importlib
 import sys
 
 from ._errors import KinecalError
+from ._validate import one_line
 
 # modules that register commands, in the order `kinecal --help` lists them
 COMMAND_MODULES = (
@@ -64,10 +65,10 @@ def main(argv=None) -> int:
     except SystemExit as exc:  # --help and --version end here: a status, not an exception
         return exc.code if isinstance(exc.code, int) else 0
     except _UsageError as exc:
-        print(f"error: {exc}", file=sys.stderr)
+        print(f"error: {one_line(exc)}", file=sys.stderr)
         return 2
     except KinecalError as exc:
-        print(f"error: {exc}", file=sys.stderr)
+        print(f"error: {one_line(exc)}", file=sys.stderr)
         return exc.exit_status
     except KeyboardInterrupt:
         print("error: interrupted; no output was written", file=sys.stderr)
@@ -78,7 +79,7 @@ def main(argv=None) -> int:
         print("error: out of memory", file=sys.stderr)
         return 1
     except Exception as exc:  # never a traceback to the user
-        print(f"error: internal error ({type(exc).__name__}: {exc}); please report it", file=sys.stderr)
+        print(f"error: internal error ({type(exc).__name__}: {one_line(exc)}); please report it", file=sys.stderr)
         return 1
 
 

@@ -35,6 +35,19 @@ SIZE_CHANGE = 0.25           # ... and so did one that changed the robot's size 
 _CONTROL = re.compile(r"[\x00-\x08\x0e-\x1f\x7f]")
 
 
+MESSAGE_LIMIT = 400           # characters of an error or warning line; the middle of longer ones is cut
+
+
+def one_line(message, limit=MESSAGE_LIMIT) -> str:
+    """``message`` as one line of at most ``limit`` characters (a long value echoed in it is
+    cut in the middle)."""
+    text = " ".join(str(message).split())
+    if len(text) <= limit:
+        return text
+    keep = limit - 5
+    return text[:keep * 3 // 4] + " ... " + text[-(keep - keep * 3 // 4):]
+
+
 class KinecalWarning(UserWarning):
     """Input or a result that is possible but doubtful: the message says what and where."""
 
@@ -210,7 +223,6 @@ def excitation_report(robot, data, candidates, ident):
     """
     from ._identify import identifiability
     from ._simulate import random_configurations
-    from ._transforms import matrix_from_rotvec
     from ._data import Measurements
     q = np.asarray(data.q)
     distinct = len(np.unique(np.round(q, 12), axis=0))
@@ -299,17 +311,38 @@ def _fk(robot, q):
 @contextlib.contextmanager
 def cli_session(stream=None):
     """For one command-line run: KinecalWarnings printed as one ``warning: ...`` line each,
-    other warnings hidden, and input files protected from being written over.
+    other warnings hidden, input files protected from being written over, SIGTERM handled
+    as Ctrl-C.
     """
     from ._io import protect_inputs
     stream = stream if stream is not None else sys.stderr
 
     def show(message, category, filename, lineno, file=None, line=None):
         if issubclass(category, KinecalWarning):
-            print(f"warning: {message}", file=stream)
+            print(f"warning: {one_line(message)}", file=stream)
 
     with _warnings.catch_warnings():
         _warnings.simplefilter("always", KinecalWarning)
         _warnings.showwarning = show
-        with protect_inputs():
+        with protect_inputs(), _terminate_as_interrupt():
             yield
+
+
+@contextlib.contextmanager
+def _terminate_as_interrupt():
+    """SIGTERM (``kill PID``, a job scheduler) ends the run as Ctrl-C does: temporary files
+    removed, the earlier output intact, one line and exit status 130."""
+    import signal
+    import threading
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def interrupt(signum, frame):
+        raise KeyboardInterrupt
+
+    old = signal.signal(signal.SIGTERM, interrupt)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, old)
