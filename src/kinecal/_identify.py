@@ -364,9 +364,9 @@ def robust_sigma(r, data):
 
 def flag_outliers(r, data, sigma, p_quantile=0.9999):
     """Rows whose weighted residual norm exceeds the chi-square quantile at scale sigma."""
-    from scipy.stats import chi2
-    d2, dof = _row_norms(r, data)
-    lim = chi2.ppf(p_quantile, dof)
+    from scipy.special import chdtri  # chi2.ppf(p, k) is chdtri(k, 1 - p): without scipy.stats,
+    d2, dof = _row_norms(r, data)      # whose import alone takes longer than a calibration
+    lim = chdtri(dof, 1.0 - p_quantile)
     if not sigma > 0:  # an exact fit: no row stands out
         return np.array([], dtype=int)
     # residuals far below the assumed measurement sigmas (rounding, in a noise-free
