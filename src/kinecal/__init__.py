@@ -26,6 +26,7 @@ _EXPORTS = {
     "._simulate": ("random_configurations", "random_robot", "simulate_measurements"),
     "._urdf": ("load_urdf", "write_urdf"),
     "._errormodels": ("candidate_parameters", "dh_from_chain"),
+    "._validate": ("KinecalWarning",),
 }
 _WHERE = {name: module for module, names in _EXPORTS.items() for name in names}
 
@@ -52,7 +53,7 @@ def builtin_names():
 
 __all__ = [
     "CalibrationResult", "ComputationError", "Convention", "Element", "Identifiability",
-    "InputError", "JointType", "KinecalError", "Measurements", "Motion", "Robot", "builtin_names",
+    "InputError", "JointType", "KinecalError", "KinecalWarning", "Measurements", "Motion", "Robot", "builtin_names",
     "calibrate", "cross_validate", "dh_robot", "dh_rows", "dumps_robot", "evaluate",
     "forward_kinematics", "identifiability", "identification_jacobian", "joint_frames",
     "load_robot", "predicted_position_std", "predicted_workspace_error", "random_configurations", "random_robot",

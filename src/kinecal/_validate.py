@@ -17,8 +17,6 @@ import re
 import sys
 import warnings as _warnings
 
-import numpy as np
-
 from ._errors import InputError
 
 MAX_POSITION_M = 20.0        # a measured point further than this from the origin: mm read as m?
@@ -111,6 +109,7 @@ def column_numbers(cells, path, column, lines) -> np.ndarray:
     -------
     array, shape (M,)
     """
+    import numpy as np
     try:
         values = np.array([float(c) for c in cells])
         ok = bool(np.all(np.isfinite(values))) and not any("_" in c for c in cells)
@@ -143,6 +142,7 @@ def measurement_warnings(path, robot, q, position, lines, *, length_unit="m", jo
     -------
     list of str
     """
+    import numpy as np
     from ._model import JointType
     out = []
     lines = np.asarray(lines)
@@ -186,6 +186,7 @@ def robot_reach(robot) -> float:
 
 def robot_warnings(robot, source) -> list:
     """Warnings on a robot file's values: limits that look like degrees, lengths like mm."""
+    import numpy as np
     from ._model import JointType, Motion
     out = []
     for j, name in enumerate(robot.joint_names):
@@ -221,6 +222,7 @@ def excitation_report(robot, data, candidates, ident):
     InputError when the distinct poses give no more equations than identified parameters
     (the fit would be exact and say nothing).
     """
+    import numpy as np
     from ._identify import identifiability
     from ._simulate import random_configurations
     from ._data import Measurements
@@ -278,6 +280,7 @@ def check_fit(robot, data, method, nfev, nominal=None) -> None:
     row by more than ``BAD_FIT_FRACTION`` of the robot's size (a local minimum or the wrong
     robot), or it changed the robot's size (the sum of its link lengths) by more than
     ``SIZE_CHANGE`` (wrong units, or the wrong robot)."""
+    import numpy as np
     from ._errors import ComputationError
     from ._kinematics import forward_kinematics
     reach = max(robot_reach(robot), 0.1)
