@@ -53,7 +53,8 @@ def builtin_names():
 
 __all__ = [
     "CalibrationResult", "ComputationError", "Convention", "Element", "Identifiability",
-    "InputError", "JointType", "KinecalError", "KinecalWarning", "Measurements", "Motion", "Robot", "builtin_names",
+    "InputError", "JointType", "KinecalError", "KinecalWarning", "Measurements", "Motion", "Robot",
+    "builtin_names",
     "calibrate", "cross_validate", "dh_robot", "dh_rows", "dumps_robot", "evaluate",
     "forward_kinematics", "identifiability", "identification_jacobian", "joint_frames",
     "load_robot", "predicted_position_std", "predicted_workspace_error", "random_configurations", "random_robot",
