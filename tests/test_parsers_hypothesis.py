@@ -132,6 +132,24 @@ def test_mutated_csv_is_read_or_refused(text):
     _check_cli(*_cli(["evaluate", "ur5", str(p)]))
 
 
+@settings(**{**SETTINGS, "max_examples": max(SETTINGS["max_examples"] // 2, 1)})
+@given(mutated(GOOD_CSV, TOKENS))
+def test_mutated_csv_through_calibrate_never_breaks(text):
+    """calibrate on whatever a mutation leaves: done, bad input, or a fit that failed, each
+    said in one line; never an internal error."""
+    p = _file(text, ".csv")
+    out = Path(_DIR.name) / "cal.yaml"
+    status, lines = _cli(["calibrate", str(p), "--robot", "ur5", "--out", str(out)])
+    if status == 1:
+        errors = [ln for ln in lines if ln.startswith("error: ")]
+        assert len(errors) == 1 and "internal error" not in errors[0], lines
+        assert not out.exists()
+    else:
+        _check_cli(status, lines)
+    if out.exists():
+        out.unlink()
+
+
 # -- robot files -------------------------------------------------------------------------------
 @settings(**SETTINGS)
 @given(mutated(GOOD_YAML, YAML_TOKENS))
