@@ -27,6 +27,9 @@ _EXPORTS = {
     "._urdf": ("load_urdf", "write_urdf"),
     "._errormodels": ("candidate_parameters", "dh_from_chain"),
     "._validate": ("KinecalWarning",),
+    "._compensate": ("compensate",),
+    "._plan": ("plan_poses", "predict_accuracy"),
+    "._ur": ("hayati_from_dh", "ur_robot"),
 }
 _WHERE = {name: module for module, names in _EXPORTS.items() for name in names}
 
@@ -60,5 +63,6 @@ __all__ = [
     "load_robot", "predicted_position_std", "predicted_workspace_error", "random_configurations", "random_robot",
     "read_measurements", "register_frames", "residuals", "row_errors", "save_robot",
     "simulate_measurements", "write_report", "load_urdf", "write_urdf",
-    "candidate_parameters", "dh_from_chain", "split_holdout", "write_measurements",
+    "candidate_parameters", "dh_from_chain", "compensate", "plan_poses", "predict_accuracy",
+    "hayati_from_dh", "ur_robot", "split_holdout", "write_measurements",
 ]
