@@ -495,3 +495,30 @@ def test_tiago_held_out_day_through_the_cli(capsys, tmp_path, real_data):
     rc, stdout, _ = run(capsys, "evaluate", out, t / "qualisys_2021-11-26_static_postures.csv", "--json", *common)
     # FIGAROH's published held-out RMSE with joint offsets: 4.23 mm (shared/data/real/README.md)
     assert rc == 0 and json.loads(stdout)["rms_mm"] < 4.5
+
+
+def test_evaluate_worst_rows(capsys, real_data):
+    data = real_data / "ur5e-pendant" / "joint-eef-data.csv"
+    rc, out, _ = run(capsys, "evaluate", "ur5e", data, "--json", "--worst", "3")
+    s = json.loads(out)
+    assert rc == 0 and [w["row"] for w in s["worst"]] == [15, 7, 16]
+    assert s["worst"][0]["error_mm"] == s["max_mm"] and s["worst"][0]["line"] == 17
+    rc, out, _ = run(capsys, "evaluate", "ur5e", data, "--worst", "2")
+    assert "the 2 largest position errors" in out and "1.7190" in out
+    rc, _, err = run(capsys, "evaluate", "ur5e", data, "--worst", "0")
+    assert_one_error(rc, err, "--worst 0")
+
+
+def test_sigmas_weigh_position_against_orientation(capsys, tmp_path, real_data):
+    data = real_data / "ur5e-pendant" / "joint-eef-data.csv"
+
+    def fit(*extra):
+        rc, out, err = run(capsys, "calibrate", data, "--robot", "ur5e", "--out", tmp_path / "c.yaml", "--json",
+                           *extra)
+        assert rc == 0, err
+        return json.loads(out)
+    angles_first, points_first = fit("--sigma-deg", "0.001"), fit("--sigma-deg", "10")
+    assert angles_first["mean_deg"] < points_first["mean_deg"]
+    assert points_first["mean_mm"] < angles_first["mean_mm"]
+    rc, _, err = run(capsys, "calibrate", data, "--robot", "ur5e", "--out", tmp_path / "d.yaml", "--sigma-mm", "0")
+    assert_one_error(rc, err, "--sigma-mm 0")

@@ -314,8 +314,13 @@ def cmd_calibrate(args):
         if Path(args.report).resolve() == Path(args.out).resolve():
             from ._errors import InputError
             raise InputError(f"{args.report}: --report and --out name the same file")
+    _check_positive(args.sigma_mm, "--sigma-mm")
+    _check_positive(args.sigma_deg, "--sigma-deg")
     robot = load_robot_arg(args)
     data = load_data_arg(args, robot, args.data)
+    if args.sigma_mm is not None or args.sigma_deg is not None:
+        data = data.with_sigmas(None if args.sigma_mm is None else args.sigma_mm * 1e-3,
+                                None if args.sigma_deg is None else math.radians(args.sigma_deg))
     seed = resolve_seed(args.seed) if (args.holdout or args.cv) else args.seed
     fit_idx, ho_idx = np.arange(len(data)), np.array([], dtype=int)
     if args.holdout:
@@ -407,12 +412,22 @@ def calibration_text(args, robot, fit, res, summary) -> str:
 
 # -- evaluate -----------------------------------------------------------------------------------
 def cmd_evaluate(args):
+    import numpy as np
+
     from ._evaluate import evaluate
     robot = load_robot_arg(args, args.robot_file)
     data = load_data_arg(args, robot, args.data)
     out = evaluate(robot, data)
     errors = out.pop("errors_m")
-    out.pop("errors_rad")
+    angles = out.pop("errors_rad")
+    if args.worst is not None and args.worst < 1:
+        from ._errors import InputError
+        raise InputError(f"--worst {args.worst}: must be at least 1")
+    worst = [int(i) for i in np.argsort(-errors, kind="stable")[:args.worst or 0]]
+    if worst:
+        out["worst"] = [{"row": i, "line": int(data.rows[i]) + 1, "error_mm": float(errors[i] * 1e3),
+                         **({"error_deg": float(np.degrees(angles[i]))} if np.isfinite(angles[i]) else {})}
+                        for i in worst]
     if args.json:
         print_json(out)
         return 0
@@ -421,8 +436,14 @@ def cmd_evaluate(args):
     if "mean_deg" in out:
         rows.append(["orientation", "deg", f"{out['mean_deg']:.4f}", "", f"{out['max_deg']:.4f}"])
     print(format_table(["error", "unit", "mean", "rms", "max"], rows, left=2))
-    worst = int(errors.argmax())
-    print(f"largest position error at row {worst} (0-based, file line {int(data.rows[worst]) + 1})")
+    if worst:
+        print(f"\nthe {len(worst)} largest position errors:")
+        print(format_table(["row", "file line", "position [mm]", "orientation [deg]"],
+                           [[w["row"], w["line"], _num(w["error_mm"]), _num(w.get("error_deg"))]
+                            for w in out["worst"]], left=0))
+    else:
+        i = int(errors.argmax())
+        print(f"largest position error at row {i} (0-based, file line {int(data.rows[i]) + 1})")
     return 0
 
 
@@ -621,6 +642,12 @@ def register(sub):
                    help="Gaussian prior (mm) on the joint lengths around their given values")
     p.add_argument("--prior-sigma-deg", type=float, metavar="Y",
                    help="Gaussian prior (deg) on the joint angles around their given values")
+    p.add_argument("--sigma-mm", type=float, metavar="X",
+                   help="position measurement sigma per axis in mm, for every row (default: the "
+                        "file's sigma_p column, else 0.1)")
+    p.add_argument("--sigma-deg", type=float, metavar="Y",
+                   help="orientation measurement sigma per axis in deg, for every row (default: the "
+                        "file's sigma_r column, else 0.0573, i.e. 1 mrad)")
     p.add_argument("--report", metavar="HTML", help="also write a self-contained HTML report")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     add_data_args(p)
@@ -631,6 +658,7 @@ def register(sub):
     p.add_argument("robot_file", metavar="ROBOT", help=ROBOT_HELP)
     p.add_argument("data", metavar="DATA", help="measurement CSV")
     add_urdf_args(p)
+    p.add_argument("--worst", type=int, metavar="N", help="also list the N rows with the largest errors")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     add_data_args(p)
     add_columns_arg(p)
