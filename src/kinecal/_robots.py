@@ -56,50 +56,41 @@ def _seed(table, name):
     return dh_robot(rows, name=name, limits=[[-PI, PI]] * 6, meta={"source": _SEED_SOURCE})
 
 
+def _table(name, a, d, alpha, theta, limits_deg, source):
+    """A standard-DH built-in from its columns (m, rad) and joint limits (deg)."""
+    rows = [dict(theta=theta[i], d=d[i], a=a[i], alpha=alpha[i]) for i in range(len(a))]
+    return dh_robot(rows, name=name, limits=np.radians(limits_deg), meta={"source": source})
+
+
 def _puma560():
-    # Corke, Robotics Toolbox `Puma560` (standard DH), limits from the same model
-    a = [0, 0.4318, 0.0203, 0, 0, 0]
-    d = [0, 0, 0.15005, 0.4318, 0, 0]
-    al = [H, 0, -H, H, -H, 0]
-    lim = np.radians([[-160, 160], [-110, 110], [-135, 135], [-266, 266], [-100, 100], [-266, 266]])
-    rows = [dict(theta=0.0, d=d[i], a=a[i], alpha=al[i]) for i in range(6)]
-    return dh_robot(rows, name="puma560", limits=lim,
-                    meta={"source": "Corke, Robotics Toolbox Puma560 (standard DH); Armstrong et al. 1986"})
+    return _table("puma560", a=[0, 0.4318, 0.0203, 0, 0, 0], d=[0, 0, 0.15005, 0.4318, 0, 0],
+                  alpha=[H, 0, -H, H, -H, 0], theta=[0] * 6,
+                  limits_deg=[[-160, 160], [-110, 110], [-135, 135], [-266, 266], [-100, 100], [-266, 266]],
+                  source="Corke, Robotics Toolbox Puma560 (standard DH); Armstrong et al. 1986")
 
 
 def _kuka_kr6():
-    # KUKA KR 6 R900 sixx (KR AGILUS): standard DH from the vendor's dimensions
-    # (d1 0.400, a1 0.025, a2 0.455, a3 0.035, d4 0.420, d6 0.080)
-    a = [0.025, 0.455, 0.035, 0, 0, 0]
-    d = [0.400, 0, 0, 0.420, 0, 0.080]
-    al = [-H, 0, -H, H, -H, 0]
-    th = [0, -H, 0, 0, 0, 0]
-    lim = np.radians([[-170, 170], [-190, 45], [-120, 156], [-185, 185], [-120, 120], [-350, 350]])
-    rows = [dict(theta=th[i], d=d[i], a=a[i], alpha=al[i]) for i in range(6)]
-    return dh_robot(rows, name="kuka-kr6-r900", limits=lim,
-                    meta={"source": "KUKA KR 6 R900 sixx data sheet dimensions, standard DH"})
+    # KUKA KR 6 R900 sixx (KR AGILUS): d1 0.400, a1 0.025, a2 0.455, a3 0.035, d4 0.420, d6 0.080
+    return _table("kuka-kr6-r900", a=[0.025, 0.455, 0.035, 0, 0, 0], d=[0.400, 0, 0, 0.420, 0, 0.080],
+                  alpha=[-H, 0, -H, H, -H, 0], theta=[0, -H, 0, 0, 0, 0],
+                  limits_deg=[[-170, 170], [-190, 45], [-120, 156], [-185, 185], [-120, 120], [-350, 350]],
+                  source="KUKA KR 6 R900 sixx data sheet dimensions, standard DH")
 
 
 def _kuka_iiwa14():
     # KUKA LBR iiwa 14 R820: d1 0.36, d3 0.42, d5 0.40, d7 0.126 (flange), alternating +-pi/2
-    d = [0.36, 0, 0.42, 0, 0.40, 0, 0.126]
-    al = [-H, H, H, -H, -H, H, 0]
-    lim = np.radians([[-170, 170], [-120, 120], [-170, 170], [-120, 120], [-170, 170], [-120, 120], [-175, 175]])
-    rows = [dict(theta=0.0, d=d[i], a=0.0, alpha=al[i]) for i in range(7)]
-    return dh_robot(rows, name="kuka-iiwa14", limits=lim,
-                    meta={"source": "KUKA LBR iiwa 14 R820 specification, standard DH"})
+    return _table("kuka-iiwa14", a=[0] * 7, d=[0.36, 0, 0.42, 0, 0.40, 0, 0.126],
+                  alpha=[-H, H, H, -H, -H, H, 0], theta=[0] * 7,
+                  limits_deg=[[-170, 170], [-120, 120], [-170, 170], [-120, 120], [-170, 170], [-120, 120],
+                              [-175, 175]],
+                  source="KUKA LBR iiwa 14 R820 specification, standard DH")
 
 
 def _abb_irb140():
-    # Corke, Robotics Toolbox `IRB140` (standard DH)
-    a = [0.070, 0.360, 0, 0, 0, 0]
-    d = [0.352, 0, 0, 0.380, 0, 0.065]
-    al = [-H, 0, -H, H, -H, 0]
-    th = [0, -H, 0, 0, 0, PI]
-    lim = np.radians([[-180, 180], [-90, 110], [-230, 50], [-200, 200], [-115, 115], [-400, 400]])
-    rows = [dict(theta=th[i], d=d[i], a=a[i], alpha=al[i]) for i in range(6)]
-    return dh_robot(rows, name="abb-irb140", limits=lim,
-                    meta={"source": "ABB IRB 140 product specification; Corke, Robotics Toolbox IRB140"})
+    return _table("abb-irb140", a=[0.070, 0.360, 0, 0, 0, 0], d=[0.352, 0, 0, 0.380, 0, 0.065],
+                  alpha=[-H, 0, -H, H, -H, 0], theta=[0, -H, 0, 0, 0, PI],
+                  limits_deg=[[-180, 180], [-90, 110], [-230, 50], [-200, 200], [-115, 115], [-400, 400]],
+                  source="ABB IRB 140 product specification; Corke, Robotics Toolbox IRB140")
 
 
 BUILTIN = {
