@@ -247,8 +247,7 @@ def test_calibrate_report(capsys, tmp_path, sim_csv):
     assert rc == 0, err
     text = html.read_text()
     assert "<html" in text.lower() and "data:image/" in text
-    assert kinecal.InputError.__module__  # the report names the data file and its hash
-    import hashlib
+    import hashlib  # the report names the data file and its hash
     assert hashlib.sha256(sim_csv.read_bytes()).hexdigest() in text
 
 
