@@ -141,10 +141,11 @@ def format_demo(demo: Demo) -> str:
              metres(s['before_mean_mm'] * m), metres(s['after_mean_mm'] * m)],
             ["reduction of the average", f"{s['seed_paper']['reduction_mean_pct']:.1f}%", "",
              f"{s['reduction_mean_pct']:.2f}%", ""]]
-    out += ["", f"Result on the {len(demo.holdout)} held-out poses (metres)",
+    out += ["", f"Result (metres): the seed's, and kinecal's on the {len(demo.holdout)} held-out poses",
             format_table(["", "seed: before", "seed: after", "kinecal: before", "kinecal: after"], rows),
             f"(kinecal after: mean {s['after_mean_mm']:.4f} mm, max {s['after_max_mm']:.4f} mm; "
-            f"the fit poses: mean {s['fit_after_mean_mm']:.4f} mm; {demo.elapsed_s:.1f} s)"]
+            f"the fit poses: mean {s['fit_after_mean_mm']:.4f} mm; {demo.elapsed_s:.1f} s)",
+            "(the seed does not give its poses: its 'before' figures come from another pose set)"]
     if demo.noise_mm:
         expect = demo.noise_mm * math.sqrt(8 / math.pi)  # mean norm of 3-D Gaussian noise
         out.append(f"(the noise alone puts a measured point {expect:.4f} mm from the true one on average: "
