@@ -521,3 +521,18 @@ def test_sigmas_weigh_position_against_orientation(capsys, tmp_path, real_data):
     assert points_first["mean_mm"] < angles_first["mean_mm"]
     rc, _, err = run(capsys, "calibrate", data, "--robot", "ur5e", "--out", tmp_path / "d.yaml", "--sigma-mm", "0")
     assert_one_error(rc, err, "--sigma-mm 0")
+
+
+def test_a_failing_report_writes_nothing(capsys, tmp_path, sim_csv, monkeypatch):
+    import kinecal._report
+
+    def broken(*a, **k):
+        raise kinecal.ComputationError("the report could not be drawn")
+    monkeypatch.setattr(kinecal._report, "write_report", broken)
+    out = tmp_path / "cal.yaml"
+    rc, _, err = run(capsys, "calibrate", sim_csv, "--robot", "ur5-seed", "--out", out, "--fix", "base,tool",
+                     "--report", tmp_path / "r.html")
+    assert rc == 1 and err.startswith("error: the report could not be drawn")
+    rc, _, err = run(capsys, "demo", "--out", tmp_path / "demo", "--poses", "30", "--holdout", "5")
+    assert rc == 1
+    assert sorted(p.name for p in tmp_path.rglob("*")) == ["demo"]  # an empty folder, no file
