@@ -16,7 +16,7 @@ where ``dphi`` is the orientation error in the measurement frame (``dR = [dphi]x
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -65,9 +65,14 @@ class _Structure:
     driven: tuple          # (E,) the driving joint of each element, -1 for a constant
     unfold: tuple          # (n,) arrays (4, 4): P_j^T of each joint (see module docstring)
     fold: tuple            # (n,) arrays (4, 4): P_j
+    bounds: tuple          # (n + 2,) segment s holds elements bounds[s] .. bounds[s+1]-1
+    # segment s's compiled constants by the values of its constant elements: a solver that
+    # moves some parameters recomputes only the segments that hold them
+    segments: dict = field(default_factory=dict, compare=False, repr=False)
 
 
 _STRUCTURES: dict = {}
+_SEGMENTS_KEPT = 4096  # per structure; then the memo starts again
 
 
 def _structure(elements) -> _Structure:
@@ -78,32 +83,64 @@ def _structure(elements) -> _Structure:
     if st is None:
         rot = np.array([k[0] for k in key], dtype=bool)
         axes = np.array([k[1] for k in key], dtype=float).reshape(-1, 3)
-        fold, unfold = [], []
-        for e in elements:
+        fold, unfold, bounds = [], [], [0]
+        for i, e in enumerate(elements):
             if e.joint >= 0:
                 P = np.eye(4)
                 P[:3, :3] = _frame_to_z(e.axis)
                 fold.append(P)
                 unfold.append(P.T.copy())
-        st = _Structure(rot, axes, skew(axes), tuple(k[2] for k in key), tuple(unfold), tuple(fold))
+                bounds.append(i + 1)
+        bounds.append(len(elements))
+        st = _Structure(rot, axes, skew(axes), tuple(k[2] for k in key), tuple(unfold), tuple(fold),
+                        tuple(bounds))
         if len(_STRUCTURES) > 64:  # a bound, not a cache policy: chains are few
             _STRUCTURES.clear()
         _STRUCTURES[key] = st
     return st
 
 
-def _element_matrices(st: _Structure, values) -> np.ndarray:
-    """The 4x4 transforms of all elements at ``values`` (shape (E,)), shape (E, 4, 4)."""
+def _element_matrices(st: _Structure, values, a=0) -> np.ndarray:
+    """The 4x4 transforms of elements ``a, a+1, ...`` at ``values``, shape (len(values), 4, 4)."""
     E = len(values)
+    sl = slice(a, a + E)
     T = np.zeros((E, 4, 4))
     T[:, 3, 3] = 1.0
     s = np.sin(values)[:, None, None]
     c = np.cos(values)[:, None, None]
-    K = st.skews
+    K = st.skews[sl]
     R = np.eye(3) + s * K + (1.0 - c) * (K @ K)  # Rodrigues, as matrix_from_axis_angle
-    T[:, :3, :3] = np.where(st.rot[:, None, None], R, np.eye(3))
-    T[:, :3, 3] = np.where(st.rot[:, None], 0.0, st.axes * values[:, None])
+    rot = st.rot[sl]
+    T[:, :3, :3] = np.where(rot[:, None, None], R, np.eye(3))
+    T[:, :3, 3] = np.where(rot[:, None], 0.0, st.axes[sl] * values[:, None])
     return T
+
+
+def _segment(st: _Structure, s: int, vals):
+    """Segment ``s``: its constant (4, 4), and its elements' axes and origins (k, 3) in the
+    folded frame it starts in; ``vals`` are the values of its constant elements."""
+    a, b = st.bounds[s], st.bounds[s + 1]
+    key = (s, vals.tobytes())
+    hit = st.segments.get(key)
+    if hit is not None:
+        return hit
+    n = len(st.fold)
+    mats = _element_matrices(st, vals, a)
+    acc = np.eye(4) if s == 0 else st.unfold[s - 1]
+    prefix = np.empty((b - a, 4, 4))
+    for i in range(len(vals)):
+        prefix[i] = acc
+        acc = acc @ mats[i]
+    if s < n:  # the segment ends with joint s's element: its axis folded to z
+        prefix[-1] = acc
+        const = acc @ st.fold[s]
+    else:
+        const = acc
+    out = (const, np.einsum("kij,kj->ki", prefix[:, :3, :3], st.axes[a:b]), prefix[:, :3, 3].copy())
+    if len(st.segments) >= _SEGMENTS_KEPT:
+        st.segments.clear()
+    st.segments[key] = out
+    return out
 
 
 def compile_chain(robot, values=None) -> _Compiled:
@@ -113,33 +150,14 @@ def compile_chain(robot, values=None) -> _Compiled:
     st = _structure(elements)
     vals = np.array([e.value for e in elements], dtype=float) if values is None \
         else np.asarray(values, dtype=float)
-    mats = _element_matrices(st, vals)
-    E = len(elements)
-    prefix = np.empty((E, 4, 4))  # the folded-segment frame each element acts in
-    seg_const, bounds = [], [0]
-    acc = np.eye(4)
-    for k, j in enumerate(st.driven):
-        prefix[k] = acc
-        if j >= 0:
-            seg_const.append(acc @ st.fold[j])
-            bounds.append(k + 1)
-            acc = st.unfold[j]
-        else:
-            acc = acc @ mats[k]
-    seg_const.append(acc)
-    bounds.append(E)
-    axes = np.einsum("kij,kj->ki", prefix[:, :3, :3], st.axes)
-    origins = prefix[:, :3, 3]
-    ids = np.arange(E)
-    seg_elems = tuple(ids[a:b] for a, b in zip(bounds[:-1], bounds[1:]))
-    seg_axes = tuple(axes[a:b] for a, b in zip(bounds[:-1], bounds[1:]))
-    seg_origins = tuple(origins[a:b] for a, b in zip(bounds[:-1], bounds[1:]))
-    driven = np.array(st.driven)
-    joint_elem = np.flatnonzero(driven >= 0)
-    joint_rot = st.rot[joint_elem].copy()
-    joint_offset = vals[joint_elem].copy()
-    return _Compiled(tuple(seg_const), joint_rot, joint_offset, seg_elems, seg_axes, seg_origins,
-                     st.rot, st.unfold)
+    n = len(st.fold)
+    b = st.bounds
+    segs = [_segment(st, s, vals[b[s]:b[s + 1] - (1 if s < n else 0)]) for s in range(n + 1)]
+    ids = np.arange(len(elements))
+    joint_elem = np.array(b[1:n + 1], dtype=int) - 1
+    return _Compiled(tuple(g[0] for g in segs), st.rot[joint_elem].copy(), vals[joint_elem].copy(),
+                     tuple(ids[b[s]:b[s + 1]] for s in range(n + 1)), tuple(g[1] for g in segs),
+                     tuple(g[2] for g in segs), st.rot, st.unfold)
 
 
 class _Rebound:
@@ -199,16 +217,18 @@ def _apply_const(R, p, C):
     return C[:3, :3].T @ R, p + C[:3, 3] @ R
 
 
-def _apply_joint(R, p, value, rot):
-    """``[R p] @ Rz(value)`` (rot) or ``@ Tz(value)``, in place; value shape (M,)."""
+def _apply_joint(R, p, value, rot, sc=None):
+    """``[R p] @ Rz(value)`` (rot) or ``@ Tz(value)``, in place; value shape (M,).
+
+    ``sc`` (shape (2, M)): ``[sin(value), -sin(value)]`` and then ``cos(value)`` is passed
+    as ``value`` for a rotation, so that a walk computes every joint's sines at once.
+    """
     if rot:
-        c = np.cos(value)
-        s = np.sin(value)
-        r0 = R[:, 0].copy()
-        R[:, 0] *= c
-        R[:, 0] += s * R[:, 1]
-        R[:, 1] *= c
-        R[:, 1] -= s * r0
+        if sc is None:
+            sc, value = np.stack([np.sin(value), -np.sin(value)]), np.cos(value)
+        t = R[:, 1::-1] * sc  # columns (r1 s, -r0 s)
+        R[:, :2] *= value
+        R[:, :2] += t
     else:
         p += R[:, 2] * value
     return R, p
@@ -219,13 +239,20 @@ def _walk(robot, q, visit=None):
     ``R (3, 3, M)``, ``p (3, M)`` (read only)."""
     comp = robot._compiled
     M = q.shape[0]
+    v = (q + comp.joint_offset).T  # (n, M): every joint's value, then its sine and cosine
+    sn = np.sin(v)
+    sc = np.stack([sn, -sn], axis=1)  # (n, 2, M)
+    cs = np.cos(v)
     R = np.broadcast_to(np.eye(3)[:, :, None], (3, 3, M))
     p = np.broadcast_to(np.zeros((3, 1)), (3, M))
     for s in range(robot.n_joints):
         if visit is not None:
             visit(s, R, p)
         R, p = _apply_const(R, p, comp.seg_const[s])  # new arrays: the joint acts in place
-        R, p = _apply_joint(R, p, q[:, s] + comp.joint_offset[s], comp.joint_rot[s])
+        if comp.joint_rot[s]:
+            R, p = _apply_joint(R, p, cs[s], True, sc[s])
+        else:
+            R, p = _apply_joint(R, p, v[s], False)
     if visit is not None:
         visit(robot.n_joints, R, p)
     return _apply_const(R, p, comp.seg_const[-1])
