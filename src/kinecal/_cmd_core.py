@@ -95,7 +95,8 @@ def print_json(obj):
 
 
 def warn(message):
-    print(f"warning: {message}", file=sys.stderr)
+    from ._validate import one_line
+    print(f"warning: {one_line(message)}", file=sys.stderr)
 
 
 # -- output files -------------------------------------------------------------------------------
