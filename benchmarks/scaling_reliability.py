@@ -1,7 +1,7 @@
 """Large files: calibration from 2,000 to 20,000 (and 100,000) noisy poses, timed, with peak memory.
 
     .venv/bin/python benchmarks/scaling_reliability.py                 # 2k, 5k, 10k, 20k
-    .venv/bin/python benchmarks/scaling_reliability.py --large         # and 100k
+    .venv/bin/python benchmarks/scaling_reliability.py --large         # and 50k, 100k
     .venv/bin/python benchmarks/scaling_reliability.py --write         # into docs/reliability.md
 
 Each size: a UR5 whose joint parameters carry errors (1 mm, 0.1 deg) and whose base stands
@@ -112,18 +112,25 @@ def table(rows) -> str:
                      f"{r['peak_rss_mb']:.0f} | {r['rms_mm']:.4f} | {r['model_mean_um']:.2f} / {r['model_max_um']:.2f} |")
     n = np.array([r["n"] for r in rows], dtype=float)
     t = np.array([r["calibrate_s"] for r in rows])
-    slope = float(np.polyfit(np.log(n), np.log(t), 1)[0])
+
+    def slope(mask):
+        return float(np.polyfit(np.log(n[mask]), np.log(t[mask]), 1)[0])
+
+    small = n <= 20000
+    fits = [f"{slope(small):.2f} over {int(n[small][0]):,}-{int(n[small][-1]):,} poses"]
+    if (~small).any():
+        fits.append(f"{slope(n >= 20000):.2f} over 20,000-{int(n[-1]):,}")
     lines.append("")
     lines.append(f"Calibration time (the least of {rows[0]['repeat']} runs; {rows[-1]['repeat']} at "
-                 f"{rows[-1]['n']:,}) grows as poses^{slope:.2f} over {int(n[0]):,}-{int(n[-1]):,} "
-                 f"poses (log-log fit; 1.00 is linear). Machine: {os.cpu_count()} cores, load average "
+                 f"{rows[-1]['n']:,}) grows as poses^x with x = {'; '.join(fits)} (log-log fits; "
+                 f"1.00 is linear). Machine: {os.cpu_count()} cores, load average "
                  f"{os.getloadavg()[0]:.1f} at the end of the run.")
     return "\n".join(lines)
 
 
 def main(argv=None) -> int:
     argv = sys.argv[1:] if argv is None else argv
-    sizes = SIZES + ((100_000,) if "--large" in argv else ())
+    sizes = SIZES + ((50_000, 100_000) if "--large" in argv else ())
     rows = []
     with tempfile.TemporaryDirectory() as d:
         for n in sizes:
