@@ -313,7 +313,7 @@ def register_frames(robot: Robot, data, *, estimate_tool=True, iterations=20):
     """
     from ._kinematics import forward_kinematics
     from ._model import FRAME_PARAMS
-    from ._transforms import matrix_from_rpy, rpy_from_matrix
+    from ._transforms import rpy_from_matrix
 
     def frame_values(T):  # as Robot.with_frame writes a frame: x y z yaw pitch roll
         rpy = rpy_from_matrix(T[:3, :3])
@@ -324,21 +324,18 @@ def register_frames(robot: Robot, data, *, estimate_tool=True, iterations=20):
     flange = forward_kinematics(robot.with_frame("base", np.eye(4)).with_frame("tool", np.eye(4)), data.q)
     names = [f"{f}.{k}" for f in ("base", "tool") for k in FRAME_PARAMS]
     v = np.array([robot.param(n) for n in names])
+    Rf, pf = flange[:, :3, :3], flange[:, :3, 3]
     for _ in range(iterations):
-        Tt = np.eye(4)  # the tool frame as Robot.frame reads it back
-        Tt[:3, :3] = matrix_from_rpy(v[[11, 10, 9]])
-        Tt[:3, 3] = v[6:9]
-        pts = flange[:, :3, :3] @ Tt[:3, 3] + flange[:, :3, 3]
+        pts = Rf @ v[6:9] + pf  # only the tool point moves: its angles keep their rpy form
         B = _kabsch(pts, data.position)
         v_new = v.copy()
         v_new[:6] = frame_values(B)
         if estimate_tool:
             # p_meas = R_B (R_F t + p_F) + p_B  ->  (R_B R_F) t = p_meas - p_B - R_B p_F
-            A = (B[:3, :3] @ flange[:, :3, :3]).reshape(-1, 3)
-            b = (data.position - B[:3, 3] - flange[:, :3, 3] @ B[:3, :3].T).ravel()
-            Tt[:3, 3] = np.linalg.lstsq(A, b, rcond=None)[0]
-            v_new[6:9] = Tt[:3, 3]  # only the point moves: the tool's angles keep their rpy form
-        done = np.allclose(v_new, v, atol=1e-12)
+            A = (B[:3, :3] @ Rf).reshape(-1, 3)
+            b = (data.position - B[:3, 3] - pf @ B[:3, :3].T).ravel()
+            v_new[6:9] = np.linalg.lstsq(A, b, rcond=None)[0]
+        done = bool(np.all(np.abs(v_new - v) <= 1e-12 + 1e-5 * np.abs(v)))  # np.allclose's test
         v = v_new
         if done:
             break
@@ -560,21 +557,21 @@ def _solve(nominal, start, data, candidates, held_given, method, loss, s_len, s_
 
     last = {}
 
-    def chain(xs):  # the inner loop evaluates the chain at new values, no new Robot; the
-        key = xs.tobytes()  # solver asks for the Jacobian where it asked for the residuals
-        if last.get("key") != key:
-            last["key"], last["chain"] = key, rebind(start, values(xs))
-        return last["chain"]
+    def evaluate(xs):  # the inner loop evaluates the chain at new values, no new Robot; the
+        key = xs.tobytes()  # solver asks for the Jacobian where it asked for the residuals,
+        if last.get("key") != key:  # so one walk of the chain gives both
+            last["key"] = key
+            last["r"], last["J"] = residuals(rebind(start, values(xs)), data)
+        return last["r"], last["J"]
 
     def fun(xs):
-        r, _ = residuals(chain(xs), data, jacobian=False)
+        r = evaluate(xs)[0].copy()
         if pw is not None:
             r = np.concatenate([r, pw * (xs - prior_center)])
         return r
 
     def jac(xs):
-        _, J = residuals(chain(xs), data)
-        J = J[:, idx]
+        J = evaluate(xs)[1][:, idx]
         if pw is not None:
             J = np.vstack([J, np.diag(pw)])
         return J

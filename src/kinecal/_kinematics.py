@@ -40,6 +40,7 @@ class _Compiled:
     seg_origins: tuple
     elem_rot: np.ndarray  # (E,) bool
     joint_unfold: tuple   # (n,) arrays (4,4): P_j^T, folded frame -> the joint's own frame
+    structure: object = None  # the _Structure it was compiled from
 
 
 def _frame_to_z(u):
@@ -143,11 +144,12 @@ def _segment(st: _Structure, s: int, vals):
     return out
 
 
-def compile_chain(robot, values=None) -> _Compiled:
+def compile_chain(robot, values=None, structure=None) -> _Compiled:
     """The segments of ``robot``'s chain (module docstring), at its parameter values or at
-    ``values`` (shape (E,), in ``robot.param_names`` order) with the same structure."""
+    ``values`` (shape (E,), in ``robot.param_names`` order) with the same structure
+    (``structure``: the chain's ``_Structure`` where the caller has it)."""
     elements = robot.elements
-    st = _structure(elements)
+    st = _structure(elements) if structure is None else structure
     vals = np.array([e.value for e in elements], dtype=float) if values is None \
         else np.asarray(values, dtype=float)
     n = len(st.fold)
@@ -157,7 +159,7 @@ def compile_chain(robot, values=None) -> _Compiled:
     joint_elem = np.array(b[1:n + 1], dtype=int) - 1
     return _Compiled(tuple(g[0] for g in segs), st.rot[joint_elem].copy(), vals[joint_elem].copy(),
                      tuple(ids[b[s]:b[s + 1]] for s in range(n + 1)), tuple(g[1] for g in segs),
-                     tuple(g[2] for g in segs), st.rot, st.unfold)
+                     tuple(g[2] for g in segs), st.rot, st.unfold, st)
 
 
 class _Rebound:
@@ -174,7 +176,8 @@ class _Rebound:
         self.name = robot.name
         self.n_joints = robot.n_joints
         self.elements = robot.elements
-        self._compiled = compile_chain(robot, values)
+        # a Robot compiled its own elements when it was made: their structure is known
+        self._compiled = compile_chain(robot, values, robot._compiled.structure)
 
 
 def rebind(robot, values):
