@@ -1,0 +1,127 @@
+"""Forward kinematics of 1, 1,000 and 100,000 configurations: kinecal against Pinocchio and
+robotics-toolbox, the same robot in each, poses compared.
+
+Robots:
+- ``ur5e``: kinecal's built-in (standard DH); Pinocchio reads the URDF that kinecal writes
+  for it (``kinecal._urdf.write_urdf``); robotics-toolbox builds a ``DHRobot`` from the same
+  DH table (``fkine``) and its ETS (``ETS.eval``);
+- ``tiago``: the shared TIAGo URDF (torso lift, prismatic, and seven arm joints), chain
+  ``base_footprint`` to ``wrist_ft_tool_link``, read by ``kinecal._urdf.load_urdf`` and by
+  ``pinocchio.buildModelFromUrdf`` (reduced to the eight chain joints, the rest locked at 0).
+
+kinecal is called once on the batch ``(M, n)``; Pinocchio once per configuration
+(``forwardKinematics`` + ``updateFramePlacement``, results copied into one ``(M, 4, 4)``
+array, as a user would); ``ETS.eval`` on the batch; ``DHRobot.fkine`` on the batch (it
+loops inside). Poses: the largest entry-wise difference to Pinocchio's over all M poses.
+
+    .venv/bin/python benchmarks/perf_fk.py            # the table in docs/performance.md
+    .venv/bin/python benchmarks/perf_fk.py --sizes 1,1000
+"""
+
+from __future__ import annotations
+
+import argparse
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+import _bench as B
+import kinecal
+from kinecal._urdf import load_urdf, write_urdf
+
+SEED = 20261214
+
+
+def pinocchio_fk(pin, model, frame_id):
+    data = model.createData()
+
+    def fk(q):
+        out = np.empty((len(q), 4, 4))
+        for i, qi in enumerate(q):
+            pin.forwardKinematics(model, data, qi)
+            out[i] = pin.updateFramePlacement(model, data, frame_id).homogeneous
+        return out
+    return fk
+
+
+def pinocchio_chain(pin, urdf, joints, tip):
+    """Pinocchio's model of ``urdf`` with only ``joints`` free, and the tip frame's id."""
+    model = pin.buildModelFromUrdf(str(urdf))
+    lock = [model.getJointId(n) for n in model.names[1:] if n not in joints]
+    if lock:
+        model = pin.buildReducedModel(model, lock, pin.neutral(model))
+    order = [model.names[k] for k in range(1, model.njoints)]
+    if order != list(joints) or model.nq != len(joints):
+        raise RuntimeError(f"pinocchio's joints {order} (nq {model.nq}) are not the chain {joints}")
+    return model, model.getFrameId(tip)
+
+
+def cases(tmp: Path):
+    """(name, kinecal robot, URDF path, tip link, DH rows or None)."""
+    ur5e = kinecal.load_robot("ur5e")
+    path = tmp / "ur5e.urdf"
+    write_urdf(ur5e, path)
+    yield "ur5e (6R, DH)", ur5e, path, "kinecal_tool", kinecal.dh_rows(ur5e)
+    tiago = load_urdf(B.TIAGO_URDF, tip=B.TIAGO_TIP)
+    yield "tiago (P+7R, URDF)", tiago, B.strip_geometry(B.TIAGO_URDF, tmp / "tiago.urdf"), B.TIAGO_TIP, None
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--sizes", default="1,1000,100000")
+    args = ap.parse_args(argv)
+    sizes = [int(s) for s in args.sizes.split(",")]
+    B.quiet()
+    pin, pin_why = B.peer("pinocchio")
+    rtb, rtb_why = B.peer("roboticstoolbox")
+    B.header("Forward kinematics: kinecal batched vs Pinocchio per configuration vs robotics-toolbox")
+    print(f"kinecal {kinecal.__version__}; pinocchio {B.version('pin') if pin else pin_why}; "
+          f"roboticstoolbox-python {B.version('roboticstoolbox-python') if rtb else rtb_why}\n")
+    rows = []
+    worst = 0.0
+    with tempfile.TemporaryDirectory() as tmpdir:
+        for name, robot, urdf, tip, dh in cases(Path(tmpdir)):
+            fk_pin = None
+            if pin:
+                model, fid = pinocchio_chain(pin, urdf, robot.joint_names, tip)
+                fk_pin = pinocchio_fk(pin, model, fid)
+            ets = fkine = None
+            if rtb and dh is not None:
+                links = [rtb.RevoluteDH(d=r["d"], a=r["a"], alpha=r["alpha"], offset=r["theta"]) for r in dh]
+                rb = rtb.DHRobot(links, name="ur5e")
+                ets = rb.ets()
+                fkine = rb.fkine
+            for M in sizes:
+                q = kinecal.random_configurations(robot, M, SEED + M)
+                qk = q[0] if M == 1 else q
+                t_k = B.best(lambda: kinecal.forward_kinematics(robot, qk))
+                T_k = kinecal.forward_kinematics(robot, q)
+                row = [name, f"{M:,}", B.fmt_time(t_k)]
+                if fk_pin:
+                    t_p = B.best(lambda: fk_pin(q), repeat=3 if M > 10000 else 5)
+                    diff = float(np.abs(fk_pin(q) - T_k).max())
+                    worst = max(worst, diff)
+                    row += [B.fmt_time(t_p), f"{t_p / t_k:.1f}x", f"{diff:.1e}"]
+                else:
+                    row += ["-", "-", "-"]
+                if ets is not None:
+                    qe = q[0] if M == 1 else q
+                    t_e = B.best(lambda: ets.eval(qe))
+                    d_e = float(np.abs(np.reshape(ets.eval(qe), (-1, 4, 4)) - T_k).max())
+                    t_f = B.best(lambda: fkine(qe), repeat=1 if M > 10000 else 3)
+                    row += [B.fmt_time(t_e), f"{t_e / t_k:.2f}x", B.fmt_time(t_f), f"{t_f / t_k:.1f}x", f"{d_e:.1e}"]
+                else:
+                    row += ["-"] * 5
+                rows.append(row)
+                B.progress(row)
+    B.finish(["robot", "configurations", "kinecal", "Pinocchio loop", "Pinocchio / kinecal",
+              "max abs diff (pin)", "rtb ETS.eval", "rtb ETS / kinecal", "rtb fkine",
+              "rtb fkine / kinecal", "max abs diff (rtb)"], rows,
+             [("Pinocchio", "" if pin else pin_why), ("robotics-toolbox", "" if rtb else rtb_why)])
+    print(f"\nlargest pose difference to Pinocchio: {worst:.2e} (must be <= 1e-12)")
+    return 0 if worst <= 1e-12 else 1
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
