@@ -101,8 +101,9 @@ def table(headers, rows) -> str:
     return "\n".join(out)
 
 
-def progress(row) -> None:
-    """One finished row, as it comes (long runs show that they run)."""
+def progress(rows, row) -> None:
+    """Add a finished row to ``rows`` and print it as it comes (long runs show that they run)."""
+    rows.append(row)
     print("  " + " | ".join(str(c) for c in row), flush=True)
 
 

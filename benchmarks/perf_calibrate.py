@@ -165,8 +165,7 @@ def real_sessions(robot, fig, runs):
                     B.fmt_time(t_f), f"{t_f / t_k:.0f}x", "yes" if h_k <= h_f + 5e-3 else "no"]
         else:
             row += ["-"] * 6
-        rows.append(row)
-        B.progress(row)
+        B.progress(rows, row)
     return rows
 
 
@@ -207,8 +206,7 @@ def simulated_sessions(robot, fig, sizes, figaroh_max, runs, tmp):
                         B.fmt_time(t_f), f"{t_f / t_k:.0f}x"]
             else:
                 row += ["-"] * 4 + ["not run" if fig else "-"]
-            rows.append(row)
-            B.progress(row)
+            B.progress(rows, row)
     return rows
 
 

@@ -113,8 +113,7 @@ def main(argv=None):
                     row += [B.fmt_time(t_e), f"{t_e / t_k:.2f}x", B.fmt_time(t_f), f"{t_f / t_k:.1f}x", f"{d_e:.1e}"]
                 else:
                     row += ["-"] * 5
-                rows.append(row)
-                B.progress(row)
+                B.progress(rows, row)
     B.finish(["robot", "configurations", "kinecal", "Pinocchio loop", "Pinocchio / kinecal",
               "max abs diff (pin)", "rtb ETS.eval", "rtb ETS / kinecal", "rtb fkine",
               "rtb fkine / kinecal", "max abs diff (rtb)"], rows,

@@ -88,8 +88,7 @@ def main(argv=None):
                         B.fmt_time(t_p / model.nv), B.fmt_time(t_k / E), f"{d_p:.1e}"]
             else:
                 row += ["-"] * 6
-            rows.append(row)
-            B.progress(row)
+            B.progress(rows, row)
     B.finish(["robot", "kinecal shape", "kinecal analytic", "central differences", "CD / kinecal",
               "max abs diff (CD)", "Pinocchio shape", "Pinocchio loop", "Pinocchio / kinecal",
               "Pinocchio per column", "kinecal per column", "max abs diff (pin, joint columns)"],

@@ -76,9 +76,8 @@ def by_poses(sizes, runs):
         mem = peak_mb(lambda: kinecal.calibrate(robot, data))
         per = t_c / M
         base = base or per
-        rows.append([f"{M:,}", B.fmt_time(t_fk), B.fmt_time(t_j), B.fmt_time(t_c), str(res.nfev),
+        B.progress(rows, [f"{M:,}", B.fmt_time(t_fk), B.fmt_time(t_j), B.fmt_time(t_c), str(res.nfev),
                      f"{mem:,.0f}", f"{res.rms_mm:.4f}", f"{per * 1e6:.1f} µs", f"{per / base:.2f}"])
-        B.progress(rows[-1])
     return rows
 
 
@@ -89,9 +88,8 @@ def by_joints(joints, M, runs):
         data = session(robot, M, SEED + 100 + n)
         t_c, res = timed_calibration(robot, data, runs)
         mem = peak_mb(lambda: kinecal.calibrate(robot, data))
-        rows.append([str(n), str(len(robot.params)), str(res.rank), B.fmt_time(t_c), str(res.nfev),
+        B.progress(rows, [str(n), str(len(robot.params)), str(res.rank), B.fmt_time(t_c), str(res.nfev),
                      f"{mem:,.0f}", f"{res.rms_mm:.4f}"])
-        B.progress(rows[-1])
     return rows
 
 

@@ -74,11 +74,10 @@ def main(argv=None):
         for label, cmd in cases:
             times, why = run_times(cmd, args.runs)
             if times is None:
-                rows.append([label, "-", "-", f"failed: {why}"])
+                B.progress(rows, [label, "-", "-", f"failed: {why}"])
             else:
                 best[label] = min(times)
-                rows.append([label, B.fmt_time(min(times)), B.fmt_time(statistics.median(times)), ""])
-            B.progress(rows[-1])
+                B.progress(rows, [label, B.fmt_time(min(times)), B.fmt_time(statistics.median(times)), ""])
     B.finish(["command", "best", "median", "note"], rows)
     fig = best.get("python -c 'import figaroh'")
     helpt = best.get("kinecal --help")
