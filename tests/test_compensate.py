@@ -147,10 +147,11 @@ def test_read_targets(tmp_path):
     assert T[0, :3, :3] == pytest.approx(matrix_from_rotvec(np.array([0, 3.14, 0])))
     g = tmp_path / "j.csv"
     g.write_text("q1,q2,q3,q4,q5\n1,2,3,4,5\n")
-    with pytest.raises(kinecal.InputError, match="missing joint column.*q6"):
+    with pytest.raises(kinecal.InputError,
+                       match=r"has 6 joints \(q1, .*, q6\) but the file has joint columns q1, q2, q3, q4, q5$"):
         read_targets(g, robot)
     g.write_text("q1,q2,q3,q4,q5,q6\n1,2,3,4,5,x\n")
-    with pytest.raises(kinecal.InputError, match="line 2: column 'q6': 'x' is not a finite number"):
+    with pytest.raises(kinecal.InputError, match="line 2: column 'q6': 'x' is not a (finite )?number"):
         read_targets(g, robot)
     g.write_text("x,y,z,rx\n1,2,3,4\n")
     with pytest.raises(kinecal.InputError, match="orientation needs rx, ry and rz"):

@@ -228,6 +228,12 @@ def read_targets(path, robot, *, cartesian=False, joint_unit="rad", length_unit=
     target : array, shape (M, 4, 4), or None (joint targets)
     orientation : bool, the targets include orientation
     """
+    if not cartesian:  # joint targets: the measurement CSV's validator (docs/reliability.md)
+        from ._data import read_joint_table
+        if angle_unit not in ("rad", "deg"):
+            raise InputError(f"unknown angle unit {angle_unit!r} (rad or deg)")
+        q, _ = read_joint_table(path, robot, joint_unit=joint_unit, length_unit=length_unit, text=text)
+        return q, None, True
     import csv
     import io
     from ._data import ANGLE_UNITS, LENGTH_UNITS, UR_PENDANT_JOINTS, _split_unit

@@ -175,12 +175,16 @@ class _Table:
         self.names, self.units = map(list, zip(*(_split_unit(h) for h in self.header)))
         self.lines = np.array([ln for ln, _ in self.body])
         self.columns = dict(columns or {})
+        # where a joint's own column is absent: q1..qn stand for a URDF robot's named joints,
+        # and the UR pendant's joint names (Base, Shoulder, ...) for a 6-joint robot's
         self.aliases = {}
-        if robot.n_joints == 6:  # the UR pendant's joint names stand for q1..q6 where absent
-            lowered = {nm.lower() for nm in self.names}
+        lowered = {nm.lower() for nm in self.names}
+        for j, jn in enumerate(robot.joint_names):
+            if jn.lower() not in lowered:
+                self.aliases[jn] = [f"q{j + 1}"] if jn != f"q{j + 1}" else []
+        if robot.n_joints == 6:
             for urname, j in UR_PENDANT_JOINTS.items():
-                if robot.joint_names[j - 1].lower() not in lowered:
-                    self.aliases[robot.joint_names[j - 1]] = urname
+                self.aliases.get(robot.joint_names[j - 1], []).append(urname)
 
     def col(self, key, required=True):
         """The index of the column giving ``key``; InputError when missing or given twice."""
@@ -188,8 +192,8 @@ class _Table:
         hits = [i for i, nm in enumerate(names) if nm.lower() == target.lower()]
         if len(hits) > 1 and sum(names[i] == target for i in hits) == 1 and target in self.columns.values():
             hits = [i for i in hits if names[i] == target]  # an explicit mapping is exact
-        if not hits and key in self.aliases:
-            hits = [i for i, nm in enumerate(names) if nm.lower() == self.aliases[key]]
+        for alias in self.aliases.get(key, []) if not hits else []:
+            hits = hits or [i for i, nm in enumerate(names) if nm.lower() == alias]
         if len(hits) > 1:
             raise InputError(f"{self.path}: line 1: columns {', '.join(str(i + 1) for i in hits)} "
                              f"({', '.join(repr(self.header[i].strip()) for i in hits)}) all give {target!r}")
@@ -249,16 +253,17 @@ class _Table:
         return np.column_stack([self.values(c, k) for c, k in zip(jcols, kinds)])
 
 
-def read_joint_table(path, robot, *, joint_unit="rad", text=None, columns=None):
+def read_joint_table(path, robot, *, joint_unit="rad", length_unit="m", text=None, columns=None):
     """Joint values from a CSV file with the robot's joint columns (other columns ignored),
-    validated as :func:`read_measurements` validates them.
+    validated as :func:`read_measurements` validates them; ``joint_unit`` for revolute and
+    ``length_unit`` for prismatic joints without a unit in their header.
 
     Returns
     -------
     q : array, shape (M, n), SI units
     lines : array, shape (M,), the file line of each row
     """
-    t = _Table(path, text, robot, columns, "m", joint_unit)
+    t = _Table(path, text, robot, columns, length_unit, joint_unit)
     jcols = t.joint_cols()
     _check_distinct(t, jcols)
     return t.joints(jcols), t.lines
