@@ -104,6 +104,7 @@ def cases() -> list:
     C += [
         Case("file", "no such file", cal("missing.csv")),
         Case("file", "a directory", cal("adir"), {"adir/keep": b"x"}),
+        Case("file", "a device, not a file", cal("/dev/null")),
         Case("file", "empty file", cal(), {"data.csv": b""}),
         Case("file", "only blank lines", cal(), {"data.csv": b"\n \n\t\n"}),
         Case("file", "binary (random bytes)", cal(), {"data.csv": rng.bytes(512)}),
