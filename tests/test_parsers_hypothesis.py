@@ -248,6 +248,8 @@ finite = dict(allow_nan=False, allow_infinity=False)
 
 @st.composite
 def dh_robots(draw):
+    """Random DH robots, degenerate ones (coincident axes, the measured point on an axis)
+    included."""
     conv = draw(st.sampled_from(["standard", "modified"]))
     n = draw(st.integers(1, 7))
     rows, types, limits = [], [], []
@@ -330,4 +332,26 @@ def test_noise_free_identification_recovers_any_perturbation(delta):
     assert res.rms_mm < 1e-6
     q = kinecal.random_configurations(UR5, 20, SEED + 4)
     err = kinecal.forward_kinematics(res.robot, q)[:, :3, 3] - kinecal.forward_kinematics(truth, q)[:, :3, 3]
+    assert np.abs(err).max() < 1e-8
+
+
+@settings(**SETTINGS)
+@given(dh_robots(), st.integers(0, 2**31 - 1))
+def test_noise_free_identification_of_random_robots(robot, seed):
+    """Random standard and modified DH robots (prismatic joints, limits, frames): any bounded
+    perturbation of what 60 random poses identify is recovered from noise-free data. (This
+    found that parameters held as unidentifiable kept the values a closed-form registration
+    gave them, not their given values: a 0.8 mm error on an R-P arm, fixed in _identify.)"""
+    rng = np.random.default_rng(seed)
+    q = kinecal.random_configurations(robot, 60, rng)
+    names = list(kinecal.identifiability(robot, kinecal.simulate_measurements(robot, q, rng)).identified)
+    angle = np.array([robot.is_angle[robot.index(n)] for n in names])
+    delta = rng.uniform(-1.0, 1.0, len(names)) * np.where(angle, math.radians(0.2), 2e-3)
+    truth = robot.with_params(robot.params[[robot.index(n) for n in names]] + delta, names)
+    data = kinecal.simulate_measurements(truth, q, rng, noise=0.0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        res = kinecal.calibrate(robot, data)
+    qh = kinecal.random_configurations(robot, 20, rng)
+    err = kinecal.forward_kinematics(res.robot, qh)[:, :3, 3] - kinecal.forward_kinematics(truth, qh)[:, :3, 3]
     assert np.abs(err).max() < 1e-8

@@ -539,6 +539,8 @@ def _solve(nominal, start, data, candidates, held_given, method, loss, s_len, s_
                          f"({len(data)} rows; {len(candidates)} candidates)")
     idx = np.array([names.index(n) for n in ident.identified])
     x_start = start.params
+    held = np.setdiff1d(np.arange(len(names)), idx)
+    x_start[held] = nominal.params[held]  # held at their given values, not where a registration put them
     prior_center = nominal.params[idx]
     pw = _prior_rows(nominal, idx, x_start, s_len, s_ang)
     n_rows = len(r0)

@@ -28,7 +28,8 @@ CONSTANT_JOINT = 1e-9        # a joint whose readings span less than this never 
 REFERENCE_POSES = 60         # random poses that show which parameters are identifiable at all
 REFERENCE_SEED = 0           # their seed (recorded, fixed)
 BAD_FIT_FRACTION = 0.05      # a fit whose median error exceeds this fraction of the robot's size failed
-SIZE_CHANGE = 0.25           # ... and so did one that changed the robot's size by this fraction
+SIZE_FACTOR = 2.0            # ... and so did one that scaled the robot's size by this factor
+MIN_SIZE = 0.1               # m: the size of a robot smaller than this, for these two checks
 
 _CONTROL = re.compile(r"[\x00-\x08\x0e-\x1f\x7f]")
 
@@ -278,25 +279,25 @@ def excitation_report(robot, data, candidates, ident):
 def check_fit(robot, data, method, nfev, nominal=None) -> None:
     """ComputationError when a converged fit is no calibration: it still misses the median
     row by more than ``BAD_FIT_FRACTION`` of the robot's size (a local minimum or the wrong
-    robot), or it changed the robot's size (the sum of its link lengths) by more than
-    ``SIZE_CHANGE`` (wrong units, or the wrong robot)."""
+    robot), or it scaled the robot's size (the sum of its link lengths) by more than
+    ``SIZE_FACTOR`` either way (data in other units, or of another robot)."""
     import numpy as np
     from ._errors import ComputationError
     from ._kinematics import forward_kinematics
-    reach = max(robot_reach(robot), 0.1)
-    if nominal is not None:
-        before = robot_reach(nominal)
-        if before > 0 and abs(reach - before) > SIZE_CHANGE * before:
-            raise ComputationError(f"{data.source}: {method} fitted a robot of size {reach:.4g} m to a "
-                                   f"robot file of size {before:.4g} m (the sum of its link lengths): the "
-                                   "data are in other units (--length-unit, --joint-unit) or of another "
-                                   "robot; nothing was written")
+    after = robot_reach(robot)
+    before = robot_reach(nominal) if nominal is not None else after
+    size = max(before, MIN_SIZE)
+    if after > size * SIZE_FACTOR or (before > MIN_SIZE and after < before / SIZE_FACTOR):
+        raise ComputationError(f"{data.source}: {method} fitted a robot of size {after:.4g} m to a "
+                               f"robot file of size {before:.4g} m (the sum of its link lengths): the "
+                               "data are in other units (--length-unit, --joint-unit) or of another "
+                               "robot; nothing was written")
     e = np.linalg.norm(forward_kinematics(robot, data.q)[:, :3, 3] - data.position, axis=1)
     med = float(np.median(e))  # the typical row: a few gross outliers do not count here
-    if med > BAD_FIT_FRACTION * reach:
+    if med > BAD_FIT_FRACTION * size:
         raise ComputationError(f"{data.source}: {method} converged after {nfev} evaluations to a model "
                                f"that misses the typical row by {med * 1e3:.4g} mm (median), "
-                               f"{med / reach:.0%} of the robot's size ({reach:.3g} m): a local minimum "
+                               f"{med / size:.0%} of the robot's size ({size:.3g} m): a local minimum "
                                "or the wrong robot; check the robot file (signs, units, the tip link) "
                                "and the units of the data; nothing was written")
 
