@@ -114,6 +114,8 @@ def cases() -> list:
         Case("file", "header only", cal(), {"data.csv": lines[0].encode() + b"\n"}),
         Case("file", "no header row", cal(), {"data.csv": "\n".join(lines[1:]).encode()}),
         Case("file", "semicolon-separated", cal(), {"data.csv": good_b.replace(b",", b";")}),
+        Case("file", "Windows line ends (CR LF): read", cal(), {"data.csv": good_b.replace(b"\n", b"\r\n")}, 0),
+        Case("file", "old Mac line ends (CR): read", cal(), {"data.csv": good_b.replace(b"\n", b"\r")}, 0),
     ]
     # -- cells and columns
     C += [

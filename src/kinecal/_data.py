@@ -117,7 +117,7 @@ def _split_unit(header):
 
 def _read_table(path, text):
     """The header cells and the data rows ``(line, cells)`` of a CSV text, rectangular."""
-    reader = csv.reader(io.StringIO(text))
+    reader = csv.reader(io.StringIO(text, newline=None))  # \n, \r\n and \r line ends
     try:
         header = next(reader)
     except StopIteration:
