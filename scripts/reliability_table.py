@@ -275,9 +275,9 @@ def cases() -> list:
     ]
     # -- other commands
     C += [
-        Case("evaluate", "evaluate: NaN in a cell", ["evaluate", "ur5", "data.csv"],
+        Case("other commands", "evaluate: NaN in a cell", ["evaluate", "ur5", "data.csv"],
              {"data.csv": mutate(4, "y", "nan")}, out=None),
-        Case("evaluate", "evaluate: robot file not YAML", ["evaluate", "robot.yaml", "data.csv"],
+        Case("other commands", "evaluate: robot file not YAML", ["evaluate", "robot.yaml", "data.csv"],
              {**rf, "robot.yaml": b"joints: [\n"}, out=None),
         Case("usage", "unknown option", cal() + ["--frobnicate"], rf),
         Case("usage", "unknown command", ["calibrat", "data.csv"], out=None),

@@ -160,6 +160,9 @@ def _looks_numeric(cell):
     return True
 
 
+_QUANTITIES = ("x", "y", "z", "rx", "ry", "rz", "sigma_p", "sigma_r")  # the non-joint columns
+
+
 class _Table:
     """A validated CSV table: header names and units, column lookup, columns as numbers."""
 
@@ -213,9 +216,13 @@ class _Table:
                 jcols.append(self.col(jn))
             except InputError:
                 if present and jn not in names and jn not in self.columns and not _suggest(jn, names):
+                    known = {k.lower() for k in robot.joint_names} | set(_QUANTITIES)
+                    others = [nm for nm in names if nm and nm.lower() not in known
+                              and not re.fullmatch(r"q\d+", nm)]
                     raise InputError(f"{self.path}: line 1: the robot {robot.name!r} has {n} joints "
                                      f"({', '.join(robot.joint_names)}) but the file has joint columns "
-                                     f"{', '.join(present)}") from None
+                                     f"{', '.join(present)}"
+                                     + (f"; other columns: {', '.join(others[:6])}" if others else "")) from None
                 raise
         extra_q = [nm for nm in present if int(nm[1:]) > n]
         if extra_q and all(re.fullmatch(r"q\d+", jn) for jn in robot.joint_names):
