@@ -177,6 +177,10 @@ def cases() -> list:
         Case("robot file", "limits reversed", rcal(), {**rf, "robot.yaml": ry("limits: [-3.141592653589793", "limits: [9.0")}),
         Case("robot file", "limits in degrees", rcal(), {**rf, "robot.yaml": ry(
             "limits: [-6.283185307179586, 6.283185307179586]", "limits: [-360, 360]")}, 0, warn=True),
+        Case("robot file", "a twist in degrees", rcal(), {**rf, "robot.yaml": ry(
+            "alpha: 1.5707963267948966", "alpha: 90.0")}, 0, warn=True),
+        Case("robot file", "a length in millimetres", rcal(), {**rf, "robot.yaml": ry("a: -0.425", "a: -425.0")},
+             1, warn=True),
         Case("robot file", "unknown convention", rcal(), {**rf, "robot.yaml": ry("convention: standard", "convention: craig")}),
         Case("robot file", "unknown joint type", rcal(), {**rf, "robot.yaml": ry("- theta: 0.0\n", "- type: rotary\n  theta: 0.0\n")}),
         Case("robot file", "a joint name twice", rcal(), {**rf, "robot.yaml": ry("- theta: 0.0\n", "- name: q1\n  theta: 0.0\n", 2)}),

@@ -173,8 +173,10 @@ def measurement_warnings(path, robot, q, position, lines, *, length_unit="m", jo
     reach = robot_reach(robot)
     moving = len(q) >= 3 and np.ptp(q, axis=0).max() > 0.1
     if reach > 0.1 and moving and np.ptp(position, axis=0).max() < 1e-2 * reach:
-        out.append(f"{path}: the measured points all lie within {np.ptp(position, axis=0).max() * 1e3:.3g} mm "
-                   f"of each other for a robot of reach {reach:.3g} m: metres read as millimetres?")
+        spread = np.ptp(position, axis=0).max()
+        out.append(f"{path}: the measured points all lie within {spread * 1e3:.3g} mm of each other, "
+                   f"{spread / reach:.2%} of the robot's size ({reach:.3g} m): metres read as "
+                   "millimetres, or a robot file in millimetres?")
     return out
 
 
@@ -186,7 +188,8 @@ def robot_reach(robot) -> float:
 
 
 def robot_warnings(robot, source) -> list:
-    """Warnings on a robot file's values: limits that look like degrees, lengths like mm."""
+    """Warnings on a robot file's values: limits and angles that look like degrees, lengths
+    like millimetres."""
     import numpy as np
     from ._model import JointType, Motion
     out = []
@@ -199,6 +202,8 @@ def robot_warnings(robot, source) -> list:
     for e in robot.elements:
         if e.motion is Motion.TRANSLATION and abs(e.value) > MAX_LINK_M:
             out.append(f"{source}: {e.name} = {e.value:.6g} m: millimetres? robot files are in metres")
+        elif e.motion is Motion.ROTATION and abs(e.value) > MAX_REVOLUTE_RAD:
+            out.append(f"{source}: {e.name} = {e.value:.6g} rad: degrees? robot files are in radians")
     return out
 
 
