@@ -31,10 +31,9 @@ BAD_FIT_FRACTION = 0.05      # a fit whose median error exceeds this fraction of
 SIZE_FACTOR = 2.0            # ... and so did one that scaled the robot's size by this factor
 MIN_SIZE = 0.1               # m: the size of a robot smaller than this, for these two checks
 
+MESSAGE_LIMIT = 400          # characters of an error or warning line; the middle of longer ones is cut
+
 _CONTROL = re.compile(r"[\x00-\x08\x0e-\x1f\x7f]")
-
-
-MESSAGE_LIMIT = 400           # characters of an error or warning line; the middle of longer ones is cut
 
 
 def one_line(message, limit=MESSAGE_LIMIT) -> str:
@@ -236,9 +235,10 @@ def excitation_report(robot, data, candidates, ident):
     distinct = len(np.unique(np.round(q, 12), axis=0))
     rows_per_pose = 6 if data.n_rotation else 3
     if distinct * rows_per_pose <= ident.rank:
-        raise InputError(f"{data.source}: {_plural(len(data), 'row')} with {_plural(distinct, 'distinct pose')} give "
-                         f"{distinct * rows_per_pose} independent equations for {ident.rank} parameters: "
-                         f"too few poses to calibrate (the fit would be exact and say nothing)")
+        raise InputError(f"{data.source}: {_plural(len(data), 'row')} with "
+                         f"{_plural(distinct, 'distinct pose')} give {distinct * rows_per_pose} "
+                         f"independent equations for {ident.rank} parameters: too few poses to "
+                         "calibrate (the fit would be exact and say nothing)")
 
     def reference(qr):
         T = _fk(robot, qr)
