@@ -116,6 +116,7 @@ def cases() -> list:
         Case("file", "semicolon-separated", cal(), {"data.csv": good_b.replace(b",", b";")}),
         Case("file", "Windows line ends (CR LF): read", cal(), {"data.csv": good_b.replace(b"\n", b"\r\n")}, 0),
         Case("file", "old Mac line ends (CR): read", cal(), {"data.csv": good_b.replace(b"\n", b"\r")}, 0),
+        Case("file", "Excel's sep=, first line: read", cal(), {"data.csv": b"sep=,\n" + good_b}, 0),
     ]
     # -- cells and columns
     C += [
