@@ -8,7 +8,8 @@
 - the identifiability on the QR factor of a tall Jacobian equals the one on the Jacobian;
 - the registration that iterates numbers equals the one that built robots each iteration;
 - a calibration through ``rebind`` equals one that rebuilds a ``Robot`` per evaluation;
-- ``import kinecal`` is lazy (no numpy) and every public name still resolves.
+- ``import kinecal`` is lazy (no numpy) and every public name still resolves;
+- the walk's sines and cosines (from the half-angle tangent) equal numpy's to 5e-16.
 """
 
 from __future__ import annotations
@@ -195,3 +196,12 @@ def test_import_is_lazy_and_every_public_name_resolves():
     assert out.returncode == 0 and out.stdout.strip() == "ok", out.stderr
     with pytest.raises(AttributeError, match="no attribute 'not_a_name'"):
         kinecal.not_a_name  # noqa: B018
+
+
+def test_walk_sines_and_cosines_from_the_half_angle_tangent():
+    v = np.concatenate([np.linspace(-4 * np.pi, 4 * np.pi, 200001),
+                        [np.pi, -np.pi, 2 * np.pi, 0.0, 1e-300, -1e-12, np.pi / 2, np.nextafter(np.pi, 4.0)]])
+    s, c = _kinematics._sin_cos(v)
+    np.testing.assert_allclose(s, np.sin(v), rtol=0, atol=5e-16)
+    np.testing.assert_allclose(c, np.cos(v), rtol=0, atol=5e-16)
+    np.testing.assert_allclose(s * s + c * c, 1.0, rtol=0, atol=1e-15)

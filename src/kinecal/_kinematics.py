@@ -215,50 +215,68 @@ def check_joints(robot, q, *, name="q"):
 # step of the chain is then a few operations on contiguous length-M rows (a constant is one
 # matrix product for all M), and the batch axis comes first again only in what is returned.
 
-def _apply_const(R, p, C):
-    """``[R p] @ C`` for a batch ``R (3, 3, M), p (3, M)`` and a constant ``C (4, 4)``."""
-    return C[:3, :3].T @ R, p + C[:3, 3] @ R
+def _apply_const(R, p, C, out=None):
+    """``[R p] @ C`` for a batch ``R (3, 3, M), p (3, M)`` and a constant ``C (4, 4)``; with
+    ``out`` (shape (3, 3, M), not ``R``) the rotation is written there and ``p`` is updated
+    in place."""
+    if out is None:
+        return C[:3, :3].T @ R, p + C[:3, 3] @ R
+    np.matmul(C[:3, :3].T, R, out=out)
+    p += C[:3, 3] @ R
+    return out, p
 
 
-def _apply_joint(R, p, value, rot, sc=None):
+def _apply_joint(R, p, value, rot, sin=None, tmp=None):
     """``[R p] @ Rz(value)`` (rot) or ``@ Tz(value)``, in place; value shape (M,).
 
-    ``sc`` (shape (2, M)): ``[sin(value), -sin(value)]`` and then ``cos(value)`` is passed
-    as ``value`` for a rotation, so that a walk computes every joint's sines at once.
+    For a rotation a walk passes ``cos(value)`` as ``value`` and ``sin`` (shape (M,)), having
+    computed every joint's at once; ``tmp`` (shape (3, 2, M)): scratch space.
     """
     if rot:
-        if sc is None:
-            sc, value = np.stack([np.sin(value), -np.sin(value)]), np.cos(value)
-        t = R[:, 1::-1] * sc  # columns (r1 s, -r0 s)
+        if sin is None:
+            sin, value = np.sin(value), np.cos(value)
+        t = np.multiply(R[:, 1::-1], sin, out=tmp)  # columns (s r1, s r0)
         R[:, :2] *= value
-        R[:, :2] += t
+        R[:, 0] += t[:, 0]
+        R[:, 1] -= t[:, 1]
     else:
         p += R[:, 2] * value
     return R, p
 
 
+def _sin_cos(v):
+    """``sin(v), cos(v)`` from ``t = tan(v / 2)``: one transcendental function instead of two
+    (numpy's float64 ``sin`` and ``cos`` are not vectorised; they were half of a walk),
+    ``sin = 2t / (1 + t^2)``, ``cos = (1 - t^2) / (1 + t^2)``, within 4e-16 of them."""
+    t = np.tan(0.5 * v)
+    t2 = t * t
+    d = 1.0 / (1.0 + t2)
+    return 2.0 * t * d, (1.0 - t2) * d
+
+
 def _walk(robot, q, visit=None):
     """Run the chain for joints ``q (M, n)``; ``visit(s, R, p)`` at each segment start, with
-    ``R (3, 3, M)``, ``p (3, M)`` (read only)."""
+    ``R (3, 3, M)``, ``p (3, M)`` (read them there: the walk reuses their memory)."""
     comp = robot._compiled
     M = q.shape[0]
-    v = (q + comp.joint_offset).T  # (n, M): every joint's value, then its sine and cosine
-    sn = np.sin(v)
-    sc = np.stack([sn, -sn], axis=1)  # (n, 2, M)
-    cs = np.cos(v)
+    v = np.ascontiguousarray((q + comp.joint_offset).T)  # (n, M): each joint's values, rows
+    sn, cs = _sin_cos(v)
+    # two rotation buffers used in turn and one scratch: a walk allocates its memory once
+    bufs = (np.empty((3, 3, M)), np.empty((3, 3, M)))
+    tmp = np.empty((3, 2, M))
     R = np.broadcast_to(np.eye(3)[:, :, None], (3, 3, M))
-    p = np.broadcast_to(np.zeros((3, 1)), (3, M))
+    p = np.zeros((3, M))
     for s in range(robot.n_joints):
         if visit is not None:
             visit(s, R, p)
-        R, p = _apply_const(R, p, comp.seg_const[s])  # new arrays: the joint acts in place
+        R, p = _apply_const(R, p, comp.seg_const[s], out=bufs[s % 2])
         if comp.joint_rot[s]:
-            R, p = _apply_joint(R, p, cs[s], True, sc[s])
+            R, p = _apply_joint(R, p, cs[s], True, sn[s], tmp)
         else:
             R, p = _apply_joint(R, p, v[s], False)
     if visit is not None:
         visit(robot.n_joints, R, p)
-    return _apply_const(R, p, comp.seg_const[-1])
+    return _apply_const(R, p, comp.seg_const[-1], out=bufs[robot.n_joints % 2])
 
 
 def _pack(R, p, single):
