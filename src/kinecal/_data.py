@@ -120,7 +120,7 @@ def _read_table(path, text):
     reader = csv.reader(io.StringIO(text, newline=None))  # \n, \r\n and \r line ends
     try:
         header = next(reader)
-        if len(header) <= 2 and header[0].strip().lower().startswith("sep="):
+        if header and len(header) <= 2 and header[0].strip().lower().startswith("sep="):
             header = next(reader)  # Excel's "sep=," hint line
     except StopIteration:
         raise InputError(f"{path}: the file is empty") from None
