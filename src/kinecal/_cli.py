@@ -57,9 +57,7 @@ def main(argv=None) -> int:
         if not getattr(args, "func", None):
             print("error: no command given; `kinecal --help` lists them", file=sys.stderr)
             return 2
-        from ._validate import cli_session  # warnings as `warning:` lines; inputs never written
-        with cli_session():
-            from ._validate import cli_session  # warnings as `warning:` lines, inputs never written
+        from ._validate import cli_session  # warnings as `warning:` lines, inputs never written
         with cli_session():
             return int(args.func(args) or 0)
     except SystemExit as exc:  # --help and --version end here: a status, not an exception
