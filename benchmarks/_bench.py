@@ -94,6 +94,11 @@ def fmt_time(s: float) -> str:
     return f"{s:.2f} s"
 
 
+def ratio(x: float) -> str:
+    """A speed ratio: ``8.5x``, ``0.31x``, ``0.031x``."""
+    return f"{x:.1f}x" if x >= 1 else f"{x:.2g}x"
+
+
 def table(headers, rows) -> str:
     """A Markdown table."""
     out = ["| " + " | ".join(headers) + " |", "|" + "|".join("---" for _ in headers) + "|"]

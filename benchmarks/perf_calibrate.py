@@ -162,7 +162,7 @@ def real_sessions(robot, fig, runs):
             pts = fig.points(cal, np.asarray(held.q))
             h_f = float(np.sqrt(np.mean(np.sum((pts - held.position) ** 2, 1))) * 1e3)
             row += [str(len(cal.LM_result.x)), f"{fig.training_rms_mm(cal):.2f}", f"{h_f:.2f}",
-                    B.fmt_time(t_f), f"{t_f / t_k:.0f}x", "yes" if h_k <= h_f + 5e-3 else "no"]
+                    B.fmt_time(t_f), B.ratio(t_f / t_k), "yes" if h_k <= h_f + 5e-3 else "no"]
         else:
             row += ["-"] * 6
         B.progress(rows, row)
@@ -203,7 +203,7 @@ def simulated_sessions(robot, fig, sizes, figaroh_max, runs, tmp):
                 t_f, cal = timed(lambda: fig.fit(path, f_level, frames_only, M), runs if M <= 200 else 1)
                 h_f = float(np.sqrt(np.mean(np.sum((fig.points(cal, qh) - ph) ** 2, 1))) * 1e3)
                 row += [str(len(cal.LM_result.x)), f"{fig.training_rms_mm(cal):.3f}", f"{h_f:.3f}",
-                        B.fmt_time(t_f), f"{t_f / t_k:.0f}x"]
+                        B.fmt_time(t_f), B.ratio(t_f / t_k)]
             else:
                 row += ["-"] * 4 + ["not run" if fig else "-"]
             B.progress(rows, row)

@@ -102,7 +102,7 @@ def main(argv=None):
                     t_p = B.best(lambda: fk_pin(q), repeat=3 if M > 10000 else 5)
                     diff = float(np.abs(fk_pin(q) - T_k).max())
                     worst = max(worst, diff)
-                    row += [B.fmt_time(t_p), f"{t_p / t_k:.1f}x", f"{diff:.1e}"]
+                    row += [B.fmt_time(t_p), B.ratio(t_p / t_k), f"{diff:.1e}"]
                 else:
                     row += ["-", "-", "-"]
                 if ets is not None:
@@ -110,7 +110,7 @@ def main(argv=None):
                     t_e = B.best(lambda: ets.eval(qe))
                     d_e = float(np.abs(np.reshape(ets.eval(qe), (-1, 4, 4)) - T_k).max())
                     t_f = B.best(lambda: fkine(qe), repeat=1 if M > 10000 else 3)
-                    row += [B.fmt_time(t_e), f"{t_e / t_k:.2f}x", B.fmt_time(t_f), f"{t_f / t_k:.1f}x", f"{d_e:.1e}"]
+                    row += [B.fmt_time(t_e), B.ratio(t_e / t_k), B.fmt_time(t_f), B.ratio(t_f / t_k), f"{d_e:.1e}"]
                 else:
                     row += ["-"] * 5
                 B.progress(rows, row)

@@ -76,7 +76,7 @@ def main(argv=None):
             t_cd = B.best(lambda: central_differences(robot, q), repeat=3)
             d_cd = float(np.abs(central_differences(robot, q) - J).max())
             ok &= d_cd < 1e-7
-            row = [name, f"6 x {E}", B.fmt_time(t_k), B.fmt_time(t_cd), f"{t_cd / t_k:.1f}x", f"{d_cd:.1e}"]
+            row = [name, f"6 x {E}", B.fmt_time(t_k), B.fmt_time(t_cd), B.ratio(t_cd / t_k), f"{d_cd:.1e}"]
             if pin:
                 model, fid = pinocchio_chain(pin, urdf, robot.joint_names, tip)
                 jac = pinocchio_jacobians(pin, model, fid)
@@ -84,7 +84,7 @@ def main(argv=None):
                 offsets = [k for k, e in enumerate(robot.elements) if e.joint >= 0]
                 d_p = float(np.abs(jac(q) - J[:, :, offsets]).max())
                 ok &= d_p < 1e-12
-                row += [f"6 x {model.nv}", B.fmt_time(t_p), f"{t_p / t_k:.1f}x",
+                row += [f"6 x {model.nv}", B.fmt_time(t_p), B.ratio(t_p / t_k),
                         B.fmt_time(t_p / model.nv), B.fmt_time(t_k / E), f"{d_p:.1e}"]
             else:
                 row += ["-"] * 6

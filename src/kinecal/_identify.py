@@ -557,23 +557,32 @@ def _solve(nominal, start, data, candidates, held_given, method, loss, s_len, s_
     def model(xs):
         return start.with_params(values(xs))
 
-    last = {}
+    last = {"asked": True}
 
-    def evaluate(xs):  # the inner loop evaluates the chain at new values, no new Robot; the
-        key = xs.tobytes()  # solver asks for the Jacobian where it asked for the residuals,
-        if last.get("key") != key:  # so one walk of the chain gives both
-            last["key"] = key
-            last["r"], last["J"] = residuals(rebind(start, values(xs)), data)
+    def evaluate(xs, jacobian):
+        # the inner loop evaluates the chain at new values (rebind), no new Robot. The solver
+        # asks for the Jacobian where it accepted a step, after the residuals there: while it
+        # accepts its steps, one walk of the chain gives both; after a rejected step (no
+        # Jacobian asked), the next point's residuals come alone
+        key = xs.tobytes()
+        if last.get("key") != key:
+            chain = rebind(start, values(xs))
+            r, J = residuals(chain, data, jacobian=jacobian or last["asked"])
+            last.update(key=key, chain=chain, r=r, J=J, asked=jacobian)
+        elif jacobian:
+            last["asked"] = True
+            if last["J"] is None:
+                last["r"], last["J"] = residuals(last["chain"], data)
         return last["r"], last["J"]
 
     def fun(xs):
-        r = evaluate(xs)[0].copy()
+        r = evaluate(xs, False)[0].copy()
         if pw is not None:
             r = np.concatenate([r, pw * (xs - prior_center)])
         return r
 
     def jac(xs):
-        J = evaluate(xs)[1][:, idx]
+        J = evaluate(xs, True)[1][:, idx]
         if pw is not None:
             J = np.vstack([J, np.diag(pw)])
         return J
