@@ -160,6 +160,7 @@ def test_an_off_axis_point_given_as_the_flange_centre_is_still_fully_identified(
     off = act.with_frame("tool", T)
     res = kinecal.calibrate(ref, kinecal.simulate_measurements(off, q, rng, noise=0.05e-3))
     assert {"a5", "alpha5"} <= set(res.identified) and res.condition_number < 100
+    assert any("off the last joint axis" in n for n in res.notes) and not res.warnings
     err = np.linalg.norm(kinecal.forward_kinematics(res.robot, qh)[:, :3, 3]
                          - kinecal.forward_kinematics(off, qh)[:, :3, 3], axis=1)
     assert err.mean() < 0.1e-3

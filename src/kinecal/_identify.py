@@ -264,6 +264,7 @@ class CalibrationResult:
     warnings: tuple = ()
     weak_directions: list = field(default_factory=list)
     registration: str = ""
+    notes: tuple = ()  # how the fit was reached, worth knowing but not a warning
     elapsed_s: float = 0.0
     used_rows: np.ndarray = None
 
@@ -288,7 +289,7 @@ class CalibrationResult:
             "before_rms_mm": float(np.sqrt(np.mean(eb ** 2)) * 1e3),
             "before_mean_mm": float(eb.mean() * 1e3), "before_max_mm": float(eb.max() * 1e3),
             "sigma": float(self.sigma), "outliers": [int(i) for i in self.outliers],
-            "warnings": list(self.warnings), "registration": self.registration,
+            "warnings": list(self.warnings), "registration": self.registration, "notes": list(self.notes),
             "elapsed_s": float(self.elapsed_s),
             "parameters": {n: {"value": float(self.robot.param(n)),
                                "correction": float(self.corrections[n]),
@@ -438,8 +439,8 @@ def calibrate(robot: Robot, data, *, fix=(), free=None, method="lm", loss="linea
             again = _solve(nominal, fitted, data, candidates, held_given, method, loss,
                            prior_sigma_length, prior_sigma_angle, max_iterations, outlier_quantile,
                            structure=fitted, admit_tol=1.0 / ILL_CONDITIONED)
-            again["warnings"].append("admitted at the fitted tool point: " + ", ".join(
-                n for n in again["identified"] if n not in result["identified"]))
+            again["notes"] = ["the measured point lies off the last joint axis: identified also "
+                              + ", ".join(n for n in again["identified"] if n not in result["identified"])]
             again["structure"] = fitted
             result = again
     if drop_outliers:
@@ -452,12 +453,12 @@ def calibrate(robot: Robot, data, *, fix=(), free=None, method="lm", loss="linea
                 break
             dropped = np.union1d(dropped, new)
             keep = np.setdiff1d(rows, dropped)
-            structure = result.get("structure")
+            structure, notes = result.get("structure"), result.get("notes", [])
             result = _solve(nominal, start, data.subset(keep), candidates, held_given,
                             "lm" if method == "lm" else method, "linear", prior_sigma_length,
                             prior_sigma_angle, max_iterations, outlier_quantile,
                             structure=structure, admit_tol=1.0 / ILL_CONDITIONED)
-            result["structure"] = structure
+            result["structure"], result["notes"] = structure, notes
             result["used_rows"] = keep
         if len(dropped):
             result["outliers"] = dropped
@@ -486,6 +487,7 @@ def calibrate(robot: Robot, data, *, fix=(), free=None, method="lm", loss="linea
         errors_after=ea, angle_errors_before=ab, angle_errors_after=aa,
         outliers=tuple(int(i) for i in result["outliers"]), method=method, loss=loss,
         warnings=tuple(warns), weak_directions=result["weak"], registration=registration,
+        notes=tuple(result.get("notes", ())),
         elapsed_s=time.perf_counter() - t0, used_rows=result.get("used_rows"))
 
 
