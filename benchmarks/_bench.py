@@ -44,9 +44,24 @@ def machine() -> str:
             f"numpy {np.__version__}")
 
 
+def revision() -> str:
+    """The kinecal source measured: ``KINECAL_REVISION`` when set (a snapshot of a commit),
+    else the repository's commit, marked ``+changes`` where ``src/`` differs from it."""
+    if os.environ.get("KINECAL_REVISION"):
+        return os.environ["KINECAL_REVISION"]
+    try:
+        run = dict(capture_output=True, text=True, timeout=10, cwd=ROOT)
+        head = subprocess.run(["git", "rev-parse", "--short", "HEAD"], **run).stdout.strip()
+        dirty = subprocess.run(["git", "status", "--porcelain", "src"], **run).stdout.strip()
+        return (head + (" +changes" if dirty else "")) or "unknown"
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+
+
 def header(title: str) -> None:
     print(f"# {title}\n")
     print(f"machine: {machine()}")
+    print(f"kinecal source: {revision()}")
     print(f"date: {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}\n")
 
 

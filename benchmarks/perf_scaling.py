@@ -93,6 +93,32 @@ def by_joints(joints, M, runs):
     return rows
 
 
+BLAS_CASE = """
+import time, numpy as np
+J = np.random.default_rng(1).normal(size=(3000, 42))  # the Jacobian of 1,000 poses, 42 parameters
+t = []
+for _ in range(30):
+    t0 = time.perf_counter(); np.linalg.qr(J, mode="r"); t.append(time.perf_counter() - t0)
+t.sort(); print(t[0], t[15], t[-1])
+"""
+
+
+def blas_threads():
+    """The QR of a 3,000 x 42 matrix (identifiability at 1,000 poses), 30 times, in a new
+    process with OpenBLAS's default threads and with one."""
+    import os
+    import subprocess
+    import sys
+    rows = []
+    for label, extra in (("default", {}), ("OPENBLAS_NUM_THREADS=1", {"OPENBLAS_NUM_THREADS": "1"})):
+        env = dict(os.environ, **extra)
+        out = subprocess.run([sys.executable, "-c", BLAS_CASE], capture_output=True, text=True,
+                             env=env, timeout=300).stdout.split()
+        lo, med, hi = (float(x) for x in out)
+        B.progress(rows, [label, B.fmt_time(lo), B.fmt_time(med), B.fmt_time(hi)])
+    return rows
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--poses", default="100,1000,10000,100000")
@@ -113,6 +139,8 @@ def main(argv=None):
     print(f"\n## Joints: random standard-DH chains, {args.joint_poses:,} poses\n")
     B.finish(["joints", "parameters", "identified", "calibrate", "evaluations", "peak memory MiB",
               "fit rms mm"], by_joints(joints, args.joint_poses, args.runs))
+    print("\n## BLAS threads: one QR factorisation of a 3,000 x 42 matrix, 30 calls\n")
+    B.finish(["OpenBLAS threads", "best", "median", "worst"], blas_threads())
     return 0
 
 
