@@ -148,18 +148,22 @@ class Identifiability:
     weak_directions: list = field(default_factory=list)
 
 
-def identifiability(robot: Robot, data, free=None, *, J=None, tol=DEPENDENCY_TOL) -> Identifiability:
+def identifiability(robot: Robot, data, free=None, *, J=None, tol=DEPENDENCY_TOL,
+                    first=()) -> Identifiability:
     """The identifiable subset of ``free`` by ordered, column-scaled Gram-Schmidt.
 
     Columns are scaled to unit norm, then admitted in :func:`preference_order`; a column
     whose component outside the span of those already admitted is below ``tol`` is held, and
-    the admitted parameters it is a combination of are named.
+    the admitted parameters it is a combination of are named. Names in ``first`` come before
+    the others and are judged by the structural tolerance ``DEPENDENCY_TOL``.
     """
     names = list(robot.param_names)
     free = list(names if free is None else free)
     if J is None:
         _, J = residuals(robot, data)
-    order = preference_order(robot, free)
+    first = [n for n in first if n in free]
+    order = first + [n for n in preference_order(robot, free) if n not in first]
+    firsts = set(first)
     cols = {n: J[:, names.index(n)] for n in order}
     norms = {n: np.linalg.norm(c) for n, c in cols.items()}
     scale = max(norms.values()) if norms else 1.0
@@ -182,7 +186,7 @@ def identifiability(robot: Robot, data, free=None, *, J=None, tol=DEPENDENCY_TOL
             w -= Qk.T @ dc
             c += dc
         res = np.linalg.norm(w)
-        if res < tol:
+        if res < (DEPENDENCY_TOL if n in firsts else tol):
             # v = sum_i coef_i column_i: the least-squares coefficients, from Rg coef = c
             coef = np.linalg.solve(Rg[:k, :k], c)
             big = np.argsort(-np.abs(coef))
@@ -434,15 +438,23 @@ def calibrate(robot: Robot, data, *, fix=(), free=None, method="lm", loss="linea
         # 1/ILL_CONDITIONED outside the span of the rest), and refit from there.
         fitted = result["robot"]
         look = identifiability(fitted, data, candidates, tol=1.0 / ILL_CONDITIONED,
-                               J=_column_equivalent(residuals(fitted, data)[1]))
+                               J=_column_equivalent(residuals(fitted, data)[1]),
+                               first=result["identified"])
         if set(look.identified) > set(result["identified"]):
             again = _solve(nominal, fitted, data, candidates, held_given, method, loss,
                            prior_sigma_length, prior_sigma_angle, max_iterations, outlier_quantile,
-                           structure=fitted, admit_tol=1.0 / ILL_CONDITIONED)
-            again["notes"] = ["the measured point lies off the last joint axis: identified also "
-                              + ", ".join(n for n in again["identified"] if n not in result["identified"])]
-            again["structure"] = fitted
-            result = again
+                           structure=fitted, admit_tol=1.0 / ILL_CONDITIONED,
+                           first=result["identified"])
+            added = [n for n in again["identified"] if n not in result["identified"]]
+            if _significant(result, again, data):
+                again["notes"] = ["the measured point lies off the last joint axis: identified also "
+                                  + ", ".join(added)]
+                again["structure"], again["first"] = fitted, result["identified"]
+                result = again
+            else:
+                result.setdefault("notes", []).append(
+                    "the measured point lies off the last joint axis, but " + ", ".join(added)
+                    + " would not lower the residuals significantly (F-test, 1%): held")
     if drop_outliers:
         # refit without the flagged rows, with the plain least squares that is efficient on
         # the Gaussian rest, until no further row is flagged (three rounds at most)
@@ -453,12 +465,12 @@ def calibrate(robot: Robot, data, *, fix=(), free=None, method="lm", loss="linea
                 break
             dropped = np.union1d(dropped, new)
             keep = np.setdiff1d(rows, dropped)
-            structure, notes = result.get("structure"), result.get("notes", [])
+            structure, notes, first = result.get("structure"), result.get("notes", []), result.get("first", ())
             result = _solve(nominal, start, data.subset(keep), candidates, held_given,
                             "lm" if method == "lm" else method, "linear", prior_sigma_length,
                             prior_sigma_angle, max_iterations, outlier_quantile,
-                            structure=structure, admit_tol=1.0 / ILL_CONDITIONED)
-            result["structure"], result["notes"] = structure, notes
+                            structure=structure, admit_tol=1.0 / ILL_CONDITIONED, first=first)
+            result["structure"], result["notes"], result["first"] = structure, notes, first
             result["used_rows"] = keep
         if len(dropped):
             result["outliers"] = dropped
@@ -489,6 +501,20 @@ def calibrate(robot: Robot, data, *, fix=(), free=None, method="lm", loss="linea
         warnings=tuple(warns), weak_directions=result["weak"], registration=registration,
         notes=tuple(result.get("notes", ())),
         elapsed_s=time.perf_counter() - t0, used_rows=result.get("used_rows"))
+
+
+def _significant(small, big, data, level=0.01):
+    """Nested-model F-test: does the larger identified set lower the residuals significantly?"""
+    from scipy.stats import f as f_dist
+    m = 3 * len(data) + 3 * data.n_rotation
+    p1, p2 = len(small["identified"]), len(big["identified"])
+    rss1, rss2 = 2.0 * small["cost"], 2.0 * big["cost"]
+    if p2 <= p1 or m <= p2:
+        return False
+    if rss2 <= 0.0:
+        return rss1 > 0.0
+    F = ((rss1 - rss2) / (p2 - p1)) / (rss2 / (m - p2))
+    return bool(F > f_dist.ppf(1.0 - level, p2 - p1, m - p2))
 
 
 def _prior_rows(robot, idx, x0, s_len, s_ang):
@@ -522,7 +548,7 @@ def _column_equivalent(J):
 
 
 def _solve(nominal, start, data, candidates, held_given, method, loss, s_len, s_ang, max_iter,
-           outlier_quantile, structure=None, admit_tol=DEPENDENCY_TOL):
+           outlier_quantile, structure=None, admit_tol=DEPENDENCY_TOL, first=()):
     from scipy.optimize import least_squares
     names = list(nominal.param_names)
     # the structure (which parameters the pose set can tell apart) is a property of the
@@ -533,7 +559,8 @@ def _solve(nominal, start, data, candidates, held_given, method, loss, s_len, s_
         ident = identifiability(nominal, data, candidates, J=_column_equivalent(J0))
     else:  # a second look at a fitted model: admit only what is clearly separable there
         ident = identifiability(structure, data, candidates,
-                                J=_column_equivalent(residuals(structure, data)[1]), tol=admit_tol)
+                                J=_column_equivalent(residuals(structure, data)[1]), tol=admit_tol,
+                                first=first)
     from ._validate import excitation_report  # data that cannot identify what poses could
     data_warns, lost = excitation_report(nominal, data, candidates, ident)
     if not ident.identified:
