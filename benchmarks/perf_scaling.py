@@ -3,28 +3,35 @@
 1. Poses: the built-in ``ur5-seed`` (6 joints, 42 parameters), a perturbed copy measured at
    M random configurations (noise 0.05 mm per axis), full error model: forward kinematics,
    the identification Jacobian and a whole ``kinecal.calibrate`` at each M. The last column,
-   the time per pose relative to the smallest M, stays flat where the work is linear in M.
+   the time per pose relative to the first row, stays flat where the work is linear in M.
 2. Joints: random standard-DH chains of n revolute joints (seeded), 2,000 poses, the same
    calibration.
 
-Time: best of the runs (one run for the largest cases). Memory: the peak of Python's
-allocations during one calibration (``tracemalloc``, which counts numpy's arrays), taken in
-a separate run from the timed ones.
+Time: best of the runs (one run for the largest cases), with one OpenBLAS thread (set here
+unless ``OPENBLAS_NUM_THREADS`` is set): on a machine whose CPUs are busy with other work
+OpenBLAS's default threads make single calls many times slower (the last table, which runs
+one QR both ways in new processes). Memory: the peak of Python's allocations during one
+calibration (``tracemalloc``, which counts numpy's arrays), taken in a separate run from the
+timed ones.
 
     .venv/bin/python benchmarks/perf_scaling.py               # the tables in docs/performance.md
-    .venv/bin/python benchmarks/perf_scaling.py --poses 100,1000 --joints 3,6
+    .venv/bin/python benchmarks/perf_scaling.py --poses 1000,3000 --joints 3,6
 """
 
 from __future__ import annotations
 
-import argparse
-import time
-import tracemalloc
+import os
 
-import numpy as np
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # before numpy: see the docstring
 
-import _bench as B
-import kinecal
+import argparse  # noqa: E402
+import time  # noqa: E402
+import tracemalloc  # noqa: E402
+
+import numpy as np  # noqa: E402
+
+import _bench as B  # noqa: E402
+import kinecal  # noqa: E402
 
 SEED = 20261218
 NOISE = 5e-5
@@ -106,12 +113,13 @@ t.sort(); print(t[0], t[15], t[-1])
 def blas_threads():
     """The QR of a 3,000 x 42 matrix (identifiability at 1,000 poses), 30 times, in a new
     process with OpenBLAS's default threads and with one."""
-    import os
     import subprocess
     import sys
     rows = []
-    for label, extra in (("default", {}), ("OPENBLAS_NUM_THREADS=1", {"OPENBLAS_NUM_THREADS": "1"})):
-        env = dict(os.environ, **extra)
+    for label, threads in (("default", None), ("OPENBLAS_NUM_THREADS=1", "1")):
+        env = {k: v for k, v in os.environ.items() if k != "OPENBLAS_NUM_THREADS"}
+        if threads:
+            env["OPENBLAS_NUM_THREADS"] = threads
         out = subprocess.run([sys.executable, "-c", BLAS_CASE], capture_output=True, text=True,
                              env=env, timeout=300).stdout.split()
         lo, med, hi = (float(x) for x in out)
@@ -121,7 +129,7 @@ def blas_threads():
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--poses", default="100,1000,10000,100000")
+    ap.add_argument("--poses", default="1000,3000,10000,30000,100000")
     ap.add_argument("--joints", default="3,6,12,24")
     ap.add_argument("--joint-poses", type=int, default=2000)
     ap.add_argument("--runs", type=int, default=3)
@@ -133,7 +141,7 @@ def main(argv=None):
     kinecal.calibrate(warm, session(warm, 50, SEED))
     print(f"## Poses: ur5-seed, full model, noise {NOISE * 1e3:.2f} mm per axis\n")
     B.finish(["poses", "forward kinematics", "identification Jacobian", "calibrate", "evaluations",
-              "peak memory MiB", "fit rms mm", "calibrate per pose", "per pose / smallest"],
+              "peak memory MiB", "fit rms mm", "calibrate per pose", "per pose / first row"],
              by_poses(sizes, args.runs))
     joints = [int(s) for s in args.joints.split(",") if s]
     print(f"\n## Joints: random standard-DH chains, {args.joint_poses:,} poses\n")
