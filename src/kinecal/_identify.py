@@ -31,23 +31,26 @@ WEAK_DIRECTION = 1e2     # ... and s_max / s_i above which direction i is named 
 
 
 # -- residuals ---------------------------------------------------------------------------------
-def residuals(robot: Robot, data, *, jacobian=True):
+def residuals(robot: Robot, data, *, jacobian=True, columns=None):
     """Weighted residuals of a model against measurements, and their Jacobian.
 
     Parameters
     ----------
     robot : Robot with E parameters
     data : Measurements with M rows, K of them full-pose
+    columns : sequence of int, optional: the Jacobian of only these parameters (indices into
+        ``robot.param_names``), as ``J[:, columns]`` but computed alone
 
     Returns
     -------
     r : array, shape (3M + 3K,), position block (row-major) then orientation block
-    J : array, shape (3M + 3K, E), or None without ``jacobian``
+    J : array, shape (3M + 3K, E) (``E = len(columns)`` where given), or None without
+        ``jacobian``
     """
     has = data.has_rotation
     need_rot = bool(has.any())
     if jacobian:
-        T, Jfull = identification_jacobian(robot, data.q, orientation=need_rot)
+        T, Jfull = identification_jacobian(robot, data.q, orientation=need_rot, columns=columns)
     else:
         from ._kinematics import forward_kinematics
         T = forward_kinematics(robot, data.q)
@@ -441,12 +444,16 @@ def calibrate(robot: Robot, data, *, fix=(), free=None, method="lm", loss="linea
                                J=_column_equivalent(residuals(fitted, data)[1]),
                                first=result["identified"])
         if set(look.identified) > set(result["identified"]):
-            again = _solve(nominal, fitted, data, candidates, held_given, method, loss,
-                           prior_sigma_length, prior_sigma_angle, max_iterations, outlier_quantile,
-                           structure=fitted, admit_tol=1.0 / ILL_CONDITIONED,
-                           first=result["identified"])
-            added = [n for n in again["identified"] if n not in result["identified"]]
-            if _significant(result, again, data):
+            added = [n for n in look.identified if n not in result["identified"]]
+            try:
+                again = _solve(nominal, fitted, data, candidates, held_given, method, loss,
+                               prior_sigma_length, prior_sigma_angle, max_iterations, outlier_quantile,
+                               structure=fitted, admit_tol=1.0 / ILL_CONDITIONED,
+                               first=result["identified"])
+                added = [n for n in again["identified"] if n not in result["identified"]]
+            except ComputationError:  # the first fit stands
+                again = None
+            if again is not None and _significant(result, again, data):
                 again["notes"] = ["the measured point lies off the last joint axis: identified also "
                                   + ", ".join(added)]
                 again["structure"], again["first"] = fitted, result["identified"]
@@ -501,6 +508,21 @@ def calibrate(robot: Robot, data, *, fix=(), free=None, method="lm", loss="linea
         warnings=tuple(warns), weak_directions=result["weak"], registration=registration,
         notes=tuple(result.get("notes", ())),
         elapsed_s=time.perf_counter() - t0, used_rows=result.get("used_rows"))
+
+
+def _gauss_newton(fun, jac, x, max_iter, tol=1e-13):
+    """The seed's iteration ``x <- x - J^+ r`` until the step falls below ``tol (1 + |x|)``.
+
+    Returns
+    -------
+    x, iterations, converged
+    """
+    for it in range(1, max_iter + 1):
+        dx = -np.linalg.pinv(jac(x)) @ fun(x)
+        x = x + dx
+        if np.linalg.norm(dx) <= tol * (1.0 + np.linalg.norm(x)):
+            return x, it, True
+    return x, max_iter, False
 
 
 def _significant(small, big, data, level=0.01):
@@ -596,12 +618,12 @@ def _solve(nominal, start, data, candidates, held_given, method, loss, s_len, s_
         key = xs.tobytes()
         if last.get("key") != key:
             chain = rebind(start, values(xs))
-            r, J = residuals(chain, data, jacobian=jacobian or last["asked"])
+            r, J = residuals(chain, data, jacobian=jacobian or last["asked"], columns=idx)
             last.update(key=key, chain=chain, r=r, J=J, asked=jacobian)
         elif jacobian:
             last["asked"] = True
             if last["J"] is None:
-                last["r"], last["J"] = residuals(last["chain"], data)
+                last["r"], last["J"] = residuals(last["chain"], data, columns=idx)
         return last["r"], last["J"]
 
     def fun(xs):
@@ -611,7 +633,7 @@ def _solve(nominal, start, data, candidates, held_given, method, loss, s_len, s_
         return r
 
     def jac(xs):
-        J = evaluate(xs, True)[1][:, idx]
+        J = evaluate(xs, True)[1].copy()  # the identified parameters' columns only
         if pw is not None:
             J = np.vstack([J, np.diag(pw)])
         return J
@@ -640,20 +662,21 @@ def _solve(nominal, start, data, candidates, held_given, method, loss, s_len, s_
         xs = sol.x
         status, message = int(sol.status), str(sol.message)
         success = sol.status > 0
+        if not success and loss == "linear":
+            # LM can crawl along a flat valley until its evaluation limit; the seed's
+            # pseudo-inverse steps finish such a fit, or the failure stands
+            xs_gn, it, done = _gauss_newton(fun, jac, xs, 20)
+            nfev += it
+            njev += it
+            if done:
+                xs, status, success = xs_gn, 2, True
+                message = f"{message}; Gauss-Newton finished in {it} iterations"
     else:
-        xs = xs0.copy()
-        status, message = 0, "the maximum number of iterations was reached"
-        for it in range(1, max_iter + 1):
-            r = fun(xs)
-            J = jac(xs)
-            nfev += 1
-            njev += 1
-            dx = -np.linalg.pinv(J) @ r
-            xs = xs + dx
-            if np.linalg.norm(dx) <= 1e-13 * (1.0 + np.linalg.norm(xs)):
-                status, message = 2, f"the step fell below 1e-13 after {it} iterations"
-                break
-        success = status > 0
+        xs, it, done = _gauss_newton(fun, jac, xs0, max_iter)
+        nfev, njev = it, it
+        status, success = (2, True) if done else (0, False)
+        message = (f"the step fell below 1e-13 after {it} iterations" if done
+                   else "the maximum number of iterations was reached")
     if not np.all(np.isfinite(xs)):
         raise ComputationError(f"{method}: the solution diverged (non-finite parameters); "
                                "try --loss huber or a better starting model")
