@@ -4,7 +4,7 @@
   solver's inner loop) equals a new ``Robot`` from ``with_params``, and both equal the plain
   product of every element's 4x4 matrix;
 - the identification Jacobian (column blocks, hand-written cross products) against central
-  differences, every column;
+  differences, every column, and the Jacobian of some columns against those of the whole;
 - the identifiability on the QR factor of a tall Jacobian equals the one on the Jacobian;
 - the registration that iterates numbers equals the one that built robots each iteration;
 - a calibration through ``rebind`` equals one that rebuilds a ``Robot`` per evaluation;
@@ -205,3 +205,21 @@ def test_walk_sines_and_cosines_from_the_half_angle_tangent():
     np.testing.assert_allclose(s, np.sin(v), rtol=0, atol=5e-16)
     np.testing.assert_allclose(c, np.cos(v), rtol=0, atol=5e-16)
     np.testing.assert_allclose(s * s + c * c, 1.0, rtol=0, atol=1e-15)
+
+
+def test_jacobian_of_some_columns_equals_those_columns_of_the_whole(robots):
+    for i, robot in enumerate(robots):
+        rng = np.random.default_rng(40 + i)
+        q = kinecal.random_configurations(robot, 30, rng)
+        T, J = kinecal.identification_jacobian(robot, q)
+        E = J.shape[-1]
+        for cols in ([0], [E - 1, 3, 0], list(rng.permutation(E)[: E // 2]), list(range(E))):
+            Tc, Jc = kinecal.identification_jacobian(robot, q, columns=cols)
+            assert Jc.shape == (30, 6, len(cols)) and np.array_equal(Tc, T)
+            np.testing.assert_allclose(Jc, J[:, :, cols], rtol=0, atol=1e-15)
+        data = kinecal.simulate_measurements(robot, q, rng, orientation=True)
+        cols = list(rng.permutation(E)[:5])
+        r, Jr = kinecal.residuals(robot, data)
+        rc, Jrc = kinecal.residuals(robot, data, columns=cols)
+        assert np.array_equal(r, rc)
+        np.testing.assert_allclose(Jrc, Jr[:, cols], rtol=0, atol=1e-9 * np.abs(Jr).max())

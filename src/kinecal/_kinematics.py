@@ -341,7 +341,7 @@ def joint_frames(robot, q):
     return np.stack(out, axis=1)
 
 
-def identification_jacobian(robot, q, *, orientation=True):
+def identification_jacobian(robot, q, *, orientation=True, columns=None):
     """Derivative of the measured pose by every parameter, analytic.
 
     Parameters
@@ -349,31 +349,44 @@ def identification_jacobian(robot, q, *, orientation=True):
     robot : Robot with E parameters
     q : array-like, shape (M, n)
     orientation : bool, include the three orientation rows
+    columns : sequence of int, optional: only these parameters (indices into
+        ``robot.param_names``, in this order), as ``J[:, :, columns]`` but computed alone
 
     Returns
     -------
     T : array, shape (M, 4, 4), the measured poses
     J : array, shape (M, 6, E) (or (M, 3, E) without orientation): rows ``dp`` (m) then
         ``dphi`` (rad) in the measurement frame, columns in ``robot.param_names`` order
+        (``E`` is ``len(columns)`` where given)
     """
     q, _ = check_joints(robot, q)
     comp = robot._compiled
     M = q.shape[0]
     E = len(robot.elements)
-    # world axes and origins of every element, coordinate-first: (3, E, M)
-    W = np.empty((3, E, M))
-    O = np.empty((3, E, M))
+    if columns is None:
+        cols = np.arange(E)
+        picks = [(slice(ids[0], ids[-1] + 1), slice(None)) if len(ids) else None
+                 for ids in comp.seg_elems]  # a segment's elements are contiguous
+    else:
+        cols = np.asarray(columns, dtype=int).reshape(-1)
+        picks = []
+        for ids in comp.seg_elems:
+            out = np.flatnonzero((cols >= ids[0]) & (cols <= ids[-1])) if len(ids) else []
+            picks.append((out, cols[out] - ids[0]) if len(out) else None)
+    C = len(cols)
+    # world axes and origins of the elements, coordinate-first: (3, C, M)
+    W = np.empty((3, C, M))
+    O = np.empty((3, C, M))
 
     def visit(s, R, p):
-        ids = comp.seg_elems[s]
-        if len(ids):
-            sl = slice(ids[0], ids[-1] + 1)  # a segment's elements are contiguous
-            W[:, sl] = comp.seg_axes[s] @ R  # (k, 3) @ (3, 3, M): row i of R per coordinate
-            O[:, sl] = comp.seg_origins[s] @ R + p[:, None, :]
+        if picks[s] is not None:
+            out, local = picks[s]
+            W[:, out] = comp.seg_axes[s][local] @ R  # (k, 3) @ (3, 3, M): row i of R per coordinate
+            O[:, out] = comp.seg_origins[s][local] @ R + p[:, None, :]
 
     R, p = _walk(robot, q, visit)
-    rot = comp.elem_rot
-    Jc = np.empty((6 if orientation else 3, E, M))
+    rot = comp.elem_rot[cols]
+    Jc = np.empty((6 if orientation else 3, C, M))
     Jc[:3] = W
     # rotation columns: w x (p - o)
     Wr = W[:, rot]
