@@ -698,9 +698,20 @@ def _solve(nominal, start, data, candidates, held_given, method, loss, s_len, s_
     dof = max(n_rows - len(idx), 1)
     sigma_ls = float(np.sqrt(np.sum(r ** 2) / dof))
     # a fit's residuals are smaller than the noise by sqrt((m - p) / m): undo that
-    sigma_rob = robust_sigma(r, data) * np.sqrt(n_rows / dof)
-    outliers = flag_outliers(r, data, sigma_rob if loss != "linear" else min(sigma_rob, sigma_ls),
-                             outlier_quantile) if n_rows > len(idx) + 3 else np.array([], dtype=int)
+    # Each block (positions, orientations) is judged at its own scale: the sigmas given for
+    # the two may be off by different factors (a pendant's rounding, a --sigma-mm too small)
+    inflate = np.sqrt(n_rows / dof)
+    blocks = np.split(r, [3 * len(data)])
+    scaled = []
+    for b in blocks:
+        if not len(b):
+            continue
+        s_b = robust_sigma(b, data) * inflate
+        if loss == "linear":
+            s_b = min(s_b, float(np.sqrt(np.mean(b ** 2))) * inflate)
+        scaled.append(b / max(s_b, OUTLIER_SCALE_FLOOR))
+    outliers = (flag_outliers(np.concatenate(scaled), data, 1.0, outlier_quantile)
+                if n_rows > len(idx) + 3 else np.array([], dtype=int))
     if loss != "linear" and len(outliers):
         inl = np.ones(len(data), bool)
         inl[outliers] = False
