@@ -407,6 +407,10 @@ def calibration_text(args, robot, fit, res, summary) -> str:
     if "cv_k" in s:
         out.append(f"{s['cv_k']}-fold cross-validation (seed {s['seed']}): mean {s['cv_mean_mm']:.4f} mm, "
                    f"rms {s['cv_rms_mm']:.4f} mm, max {s['cv_max_mm']:.4f} mm")
+    pw = s["predicted"]
+    out.append(f"predicted uncertainty of the calibrated model over the workspace ({pw['n']} poses within "
+               f"the limits, seed {pw['seed']}): rms {pw['rms_mm']:.4f} mm, 95% {pw['p95_mm']:.4f} mm, "
+               f"max {pw['max_mm']:.4f} mm")
     out.append(f"wrote {args.out}" + (f" and {args.report}" if args.report else ""))
     return "\n".join(out)
 

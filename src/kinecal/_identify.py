@@ -280,6 +280,15 @@ class CalibrationResult:
         e = self.errors_after[self.used_rows] if self.used_rows is not None else self.errors_after
         return float(np.sqrt(np.mean(e ** 2)) * 1e3)
 
+    def predicted_workspace(self, n=1000, seed=0) -> dict:
+        """Predicted position uncertainty of the calibrated model over its workspace: the
+        covariance carried to ``n`` configurations drawn within the joint limits (``seed``),
+        in the measurement noise that the residuals show (see docs/conventions.md)."""
+        from ._evaluate import predicted_workspace_error
+        out = predicted_workspace_error(self, n=n, rng=seed)
+        out["seed"] = seed
+        return out
+
     def summary(self) -> dict:
         """Plain numbers (JSON-ready) of the fit."""
         used = self.used_rows if self.used_rows is not None else np.arange(len(self.errors_after))
@@ -298,6 +307,7 @@ class CalibrationResult:
             "sigma": float(self.sigma), "outliers": [int(i) for i in self.outliers],
             "warnings": list(self.warnings), "registration": self.registration, "notes": list(self.notes),
             "elapsed_s": float(self.elapsed_s),
+            "predicted": self.predicted_workspace(),
             "parameters": {n: {"value": float(self.robot.param(n)),
                                "correction": float(self.corrections[n]),
                                **({"std_error": float(self.std_errors[n])} if n in self.std_errors else {})}

@@ -175,6 +175,12 @@ def _summary_section(result, errs, holdout):
         ("a-posteriori sigma", _num(result.sigma, 3) + " (1 when the assumed measurement noise is right)"),
         ("outliers", str(len(result.outliers))),
     ]
+    pw = result.predicted_workspace()
+    facts.append(("predicted uncertainty", f"rms {_num(pw['rms_mm'], 4)} mm, 95% {_num(pw['p95_mm'], 4)} mm, "
+                  f"max {_num(pw['max_mm'], 4)} mm of the calibrated model's position over {pw['n']} "
+                  f"poses within the limits (seed {pw['seed']}), from the covariance"))
+    for note in result.notes:
+        facts.append(("note", _e(note)))
     if result.registration:
         facts.append(("start", _e(result.registration)))
     if result.used_rows is not None:
