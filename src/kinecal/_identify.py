@@ -464,6 +464,10 @@ def calibrate(robot: Robot, data, *, fix=(), free=None, method="lm", loss="linea
             except ComputationError:  # the first fit stands
                 again = None
             if again is not None and _significant(result, again, data):
+                again["warnings"] = [w for w in result["warnings"] if not w.startswith("poorly")] + [
+                    w for w in again["warnings"] if w not in result["warnings"]]
+                again["unidentifiable"] = {n: result["unidentifiable"].get(n, why)
+                                           for n, why in again["unidentifiable"].items()}
                 again["notes"] = ["the measured point lies off the last joint axis: identified also "
                                   + ", ".join(added)]
                 again["structure"], again["first"] = fitted, result["identified"]
@@ -593,8 +597,11 @@ def _solve(nominal, start, data, candidates, held_given, method, loss, s_len, s_
         ident = identifiability(structure, data, candidates,
                                 J=_column_equivalent(residuals(structure, data)[1]), tol=admit_tol,
                                 first=first)
-    from ._validate import excitation_report  # data that cannot identify what poses could
-    data_warns, lost = excitation_report(nominal, data, candidates, ident)
+    if structure is None:
+        from ._validate import excitation_report  # data that cannot identify what poses could
+        data_warns, lost = excitation_report(nominal, data, candidates, ident)
+    else:  # a second look at a fit whose data were judged already
+        data_warns, lost = [], {}
     if not ident.identified:
         raise InputError(f"{data.source}: the data identify no parameter "
                          f"({len(data)} rows; {len(candidates)} candidates)")
