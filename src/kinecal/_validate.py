@@ -207,6 +207,9 @@ def robot_warnings(robot, source) -> list:
 
 
 # -- what the data can identify ----------------------------------------------------------------
+_REFERENCE_CACHE: dict = {}
+
+
 def excitation_report(robot, data, candidates, ident):
     """Why parameters that well-spread poses would identify are not identified by ``data``.
 
@@ -249,7 +252,17 @@ def excitation_report(robot, data, candidates, ident):
 
     rng = np.random.default_rng(REFERENCE_SEED)
     qr = random_configurations(robot, REFERENCE_POSES, rng)
-    structural = reference(qr)
+    # the same nominal model and candidates give the same reference (cross-validation folds,
+    # repeated fits): computed once
+    key = (tuple((e.name, e.motion, e.axis, e.joint) for e in robot.elements), robot.params.tobytes(),
+           robot.limits.tobytes(), tuple(candidates),
+           bool(data.n_rotation), float(np.median(data.sigma_p)), float(np.median(data.sigma_r)))
+    structural = _REFERENCE_CACHE.get(key)
+    if structural is None:
+        structural = reference(qr)
+        if len(_REFERENCE_CACHE) >= 32:
+            _REFERENCE_CACHE.pop(next(iter(_REFERENCE_CACHE)))
+        _REFERENCE_CACHE[key] = structural
     lost = [n for n in candidates if n in structural and n not in ident.identified]
     warns, reasons = [], {}
     if not lost:
