@@ -272,6 +272,7 @@ class CalibrationResult:
     weak_directions: list = field(default_factory=list)
     registration: str = ""
     notes: tuple = ()  # how the fit was reached, worth knowing but not a warning
+    _predicted: dict = field(default_factory=dict, repr=False)  # predicted_workspace's results
     elapsed_s: float = 0.0
     used_rows: np.ndarray = None
 
@@ -284,10 +285,11 @@ class CalibrationResult:
         """Predicted position uncertainty of the calibrated model over its workspace: the
         covariance carried to ``n`` configurations drawn within the joint limits (``seed``),
         in the measurement noise that the residuals show (see docs/conventions.md)."""
-        from ._evaluate import predicted_workspace_error
-        out = predicted_workspace_error(self, n=n, rng=seed)
-        out["seed"] = seed
-        return out
+        key = (n, seed)
+        if key not in self._predicted:  # the summary and the report ask for the same numbers
+            from ._evaluate import predicted_workspace_error
+            self._predicted[key] = {**predicted_workspace_error(self, n=n, rng=seed), "seed": seed}
+        return dict(self._predicted[key])
 
     def summary(self) -> dict:
         """Plain numbers (JSON-ready) of the fit."""
@@ -459,7 +461,7 @@ def calibrate(robot: Robot, data, *, fix=(), free=None, method="lm", loss="linea
                 again = _solve(nominal, fitted, data, candidates, held_given, method, loss,
                                prior_sigma_length, prior_sigma_angle, max_iterations, outlier_quantile,
                                structure=fitted, admit_tol=1.0 / ILL_CONDITIONED,
-                               first=result["identified"])
+                               first=result["identified"], ident=look)
                 added = [n for n in again["identified"] if n not in result["identified"]]
             except ComputationError:  # the first fit stands
                 again = None
@@ -584,7 +586,7 @@ def _column_equivalent(J):
 
 
 def _solve(nominal, start, data, candidates, held_given, method, loss, s_len, s_ang, max_iter,
-           outlier_quantile, structure=None, admit_tol=DEPENDENCY_TOL, first=()):
+           outlier_quantile, structure=None, admit_tol=DEPENDENCY_TOL, first=(), ident=None):
     from scipy.optimize import least_squares
     names = list(nominal.param_names)
     # the structure (which parameters the pose set can tell apart) is a property of the
@@ -593,7 +595,7 @@ def _solve(nominal, start, data, candidates, held_given, method, loss, s_len, s_
     r0, J0 = residuals(nominal, data)
     if structure is None:
         ident = identifiability(nominal, data, candidates, J=_column_equivalent(J0))
-    else:  # a second look at a fitted model: admit only what is clearly separable there
+    elif ident is None:  # a second look at a fitted model: admit only what is clearly separable there
         ident = identifiability(structure, data, candidates,
                                 J=_column_equivalent(residuals(structure, data)[1]), tol=admit_tol,
                                 first=first)
