@@ -20,6 +20,7 @@ predicted error (``predict_accuracy``) uses the same held-out configurations.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import math
 import sys
@@ -43,6 +44,8 @@ TOOL_SIGMA = 0.005
 CONSTRAINTS = Constraints(tracker=(0.0, 0.0, 0.0), tracker_axis=(2.0, 0.4, -0.2),
                           cone=math.radians(20.0), max_distance=3.5, floor_z=0.05,
                           floor_frames=True, min_singular=0.02)
+# --smr-deg A (with --constrained): the reflector on the tool faces along the tool's z axis and
+# returns the beam only within A of it (a 1.5 in. corner-cube SMR accepts about +-30 deg)
 
 
 def nominal_robot():
@@ -74,8 +77,18 @@ def held_out_mean(calibrated, true, Qh):
     return float(np.mean(np.linalg.norm(pc - pt, axis=1)))
 
 
+def cell_constraints(constrained=False, smr=None):
+    """The constraints of a run: none (free joint space), or the cell's, and with ``smr``
+    (rad) the reflector's acceptance angle too."""
+    if not constrained:
+        if smr is not None:
+            raise ValueError("smr needs constrained (the reflector faces the tracker of the cell)")
+        return Constraints()
+    return CONSTRAINTS if smr is None else dataclasses.replace(CONSTRAINTS, max_incidence=smr)
+
+
 def run_seed(seed, *, reps=10, poses=25, candidates=10000, holdout=2000, criterion="D",
-             method="lm", constrained=False):
+             method="lm", constrained=False, smr=None):
     """One seed of the benchmark; every draw from ``seed``.
 
     Returns
@@ -86,7 +99,7 @@ def run_seed(seed, *, reps=10, poses=25, candidates=10000, holdout=2000, criteri
     rng = np.random.default_rng(seed)
     nominal = nominal_robot()
     true = true_robot(nominal, rng)
-    cons = CONSTRAINTS if constrained else Constraints()
+    cons = cell_constraints(constrained, smr)
 
     def draw(n):  # random configurations that meet the constraints (rejection)
         return feasible_configurations(nominal, n, rng, cons)[0]
@@ -126,20 +139,28 @@ def run(seeds, **kwargs):
     return rows, summary
 
 
-def sizes_table(sizes, *, seed=0, draws=50, candidates=10000, holdout=2000, criterion="D"):
-    """Predicted held-out mean error (m) of planned and random sets of each size."""
+def sizes_table(sizes, *, seed=0, draws=50, candidates=10000, holdout=2000, criterion="D",
+                constrained=False, smr=None):
+    """Predicted held-out errors (m) of planned and random sets of each size, and the floor:
+    the rms that no set of that many candidate poses can go below (``plan.rms_floor``,
+    :func:`kinecal._plan.design_bound`, on the planner's own held-out configurations)."""
     rng = np.random.default_rng(seed)
     nominal = nominal_robot()
-    Qh = kinecal.random_configurations(nominal, holdout, rng)
+    cons = cell_constraints(constrained, smr)
+    Qh = feasible_configurations(nominal, holdout, rng, cons)[0]
     rows = []
     for n in sizes:
-        plan = plan_poses(nominal, n, rng=seed, candidates=candidates, sigma_p=NOISE, criterion=criterion)
-        planned = predict_accuracy(nominal, plan.q, holdout=Qh, sigma_p=NOISE).mean
-        rand = [predict_accuracy(nominal, kinecal.random_configurations(nominal, n, rng),
-                                 holdout=Qh, sigma_p=NOISE).mean for _ in range(draws)]
-        rows.append({"poses": n, "planned_pred_mm": planned * 1e3,
-                     "random_pred_mm": float(np.mean(rand)) * 1e3,
-                     "random_pred_median_mm": float(np.median(rand)) * 1e3})
+        plan = plan_poses(nominal, n, rng=seed, candidates=candidates, sigma_p=NOISE,
+                          criterion=criterion, constraints=cons)
+        planned = predict_accuracy(nominal, plan.q, holdout=Qh, sigma_p=NOISE)
+        rand = [predict_accuracy(nominal, feasible_configurations(nominal, n, rng, cons)[0],
+                                 holdout=Qh, sigma_p=NOISE) for _ in range(draws)]
+        rows.append({"poses": n, "planned_pred_mm": planned.mean * 1e3,
+                     "random_pred_mm": float(np.mean([a.mean for a in rand])) * 1e3,
+                     "random_pred_median_mm": float(np.median([a.mean for a in rand])) * 1e3,
+                     "planned_rms_mm": planned.rms * 1e3, "floor_rms_mm": plan.rms_floor * 1e3,
+                     "random_rms_mm": float(np.mean([a.rms for a in rand])) * 1e3,
+                     "efficiency": plan.efficiency})
     return rows
 
 
@@ -155,30 +176,40 @@ def main(argv=None):
                     help="kinecal.calibrate's method (default lm, as the CLI)")
     ap.add_argument("--constrained", action="store_true",
                     help="plan, draw and hold out within CONSTRAINTS (tracker cone, floor, singularities)")
+    ap.add_argument("--smr-deg", type=float, metavar="A",
+                    help="with --constrained: the reflector returns the beam only within A deg of the tool's z axis")
     ap.add_argument("--sizes", metavar="N,N,...",
                     help="instead: predicted error of planned and random sets of these sizes")
     ap.add_argument("--json", metavar="FILE", help="also write the rows and summary as JSON")
     a = ap.parse_args(argv)
     if a.sizes:
         rows = sizes_table([int(v) for v in a.sizes.split(",")], seed=int(a.seeds.split(",")[0]),
-                           candidates=a.candidates, holdout=a.holdout, criterion=a.criterion)
-        print(f"predicted held-out mean error (mm), noise {NOISE * 1e3:g} mm, criterion "
-              f"{a.criterion}; random: mean (median) over 50 random sets")
+                           candidates=a.candidates, holdout=a.holdout, criterion=a.criterion,
+                           constrained=a.constrained,
+                           smr=None if a.smr_deg is None else math.radians(a.smr_deg))
+        print(f"predicted held-out error (mm), noise {NOISE * 1e3:g} mm, criterion "
+              f"{a.criterion}; random: mean (median) over 50 random sets; floor: no set of that "
+              f"many candidates predicts a lower rms")
         print()
-        print("| poses | planned | random | planned / random |")
-        print("|---:|---:|---:|---:|")
+        print("| poses | planned mean | random mean | planned / random | planned rms | floor rms "
+              "| random rms | floor / random | efficiency |")
+        print("|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
         for r in rows:
             print(f"| {r['poses']} | {r['planned_pred_mm']:.4f} | {r['random_pred_mm']:.4f} "
-                  f"({r['random_pred_median_mm']:.4f}) | {r['planned_pred_mm'] / r['random_pred_mm']:.3f} |")
+                  f"({r['random_pred_median_mm']:.4f}) | {r['planned_pred_mm'] / r['random_pred_mm']:.3f} "
+                  f"| {r['planned_rms_mm']:.4f} | {r['floor_rms_mm']:.4f} | {r['random_rms_mm']:.4f} "
+                  f"| {r['floor_rms_mm'] / r['random_rms_mm']:.3f} | {100 * r['efficiency']:.1f}% |")
         return 0
     seeds = [int(s) for s in a.seeds.split(",") if s.strip()]
     rows, summary = run(seeds, reps=a.reps, poses=a.poses, candidates=a.candidates,
                         holdout=a.holdout, criterion=a.criterion, method=a.method,
-                        constrained=a.constrained)
+                        constrained=a.constrained,
+                        smr=None if a.smr_deg is None else math.radians(a.smr_deg))
     print(f"UR10e-like arm, tracker noise {NOISE * 1e3:g} mm, {a.poses} poses, criterion "
           f"{a.criterion}, {a.candidates} candidates, {a.reps} repetitions per seed, "
           f"{a.holdout} held-out configurations"
           f"{'; within the tracker cone, above the floor, away from singularities' if a.constrained else ''}"
+          f"{f', reflector within {a.smr_deg:g} deg of the line of sight' if a.smr_deg is not None else ''}"
           f"; held-out mean error of the calibrated model (mm)")
     print()
     print("| seed | planned | random | planned / random | planned predicted | random predicted | plan time (s) |")

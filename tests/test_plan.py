@@ -3,6 +3,7 @@
 import importlib.util
 import json
 import math
+import re
 from pathlib import Path
 
 import numpy as np
@@ -107,6 +108,50 @@ def test_mean_norm_isotropic_and_monte_carlo():
     assert P.mean_norm(C[None])[0] == pytest.approx(np.mean(np.linalg.norm(e, axis=1)), rel=5e-3)
 
 
+# -- the bound ---------------------------------------------------------------------------------
+def _poly_candidates(degree, k=41):
+    x = np.linspace(-1.0, 1.0, k)
+    return x, np.vander(x, degree + 1, increasing=True)[:, None, :]  # (k, 1, degree + 1)
+
+
+def test_bound_finds_the_classic_optimal_designs():
+    # quadratic regression on [-1, 1]: D-optimal weights 1/3 at -1, 0, 1 (Kiefer-Wolfowitz)
+    x, U = _poly_candidates(2)
+    b = P.design_bound(U, 3, criterion="D", rtol=1e-6, max_iter=20000)
+    support = {round(float(v), 6): w for v, w in zip(x, b.weights) if w > 1e-3}
+    assert set(support) == {-1.0, 0.0, 1.0}
+    np.testing.assert_allclose(list(support.values()), 1.0, atol=1e-3)
+    # the exact design at those three points is optimal: it meets the certified bound
+    exact = np.linalg.slogdet(np.einsum("kri,krj->ij", U[[0, 20, 40]], U[[0, 20, 40]]))[1]
+    assert exact <= b.bound + 1e-9 and b.efficiency(exact, 3) > 0.999
+    # straight line, A-optimal: half at each end
+    x, U = _poly_candidates(1)
+    b = P.design_bound(U, 2, criterion="A", rtol=1e-6, max_iter=20000)
+    np.testing.assert_allclose(b.weights[[0, -1]], 1.0, atol=1e-3)
+    assert b.weights[1:-1].sum() < 2e-3
+
+
+@pytest.mark.parametrize("criterion", ["D", "A", "I"])
+def test_no_design_beats_the_bound(criterion):
+    rng = np.random.default_rng(3)
+    U = rng.normal(size=(300, 3, 8)) * rng.uniform(0.2, 2.0, size=(300, 1, 1))
+    H = np.cov(rng.normal(size=(8, 40))) if criterion == "I" else None
+    keep = U[:2]
+    b = P.design_bound(U, 6, U_keep=keep, criterion=criterion, H=H, rtol=0.05)
+    assert b.iterations >= 1 and abs(b.weights.sum() - 6) < 1e-9
+    # the bound is certified at any iteration, so even a loose one must hold: the greedy and
+    # exchange design and 200 random ones, each with the kept poses
+    chosen, _ = P.design_search(U, 6, U_keep=keep, criterion=criterion, H=H)
+    designs = [chosen] + [rng.choice(300, 6, replace=False) for _ in range(200)]
+    for idx in designs:
+        v = P._criterion_value(P._information(keep, U[idx], 8), criterion, H)
+        assert (v <= b.bound + 1e-9) if criterion == "D" else (v >= b.bound - 1e-12)
+        assert 0.0 < b.efficiency(v, 8) <= 1.0 + 1e-9
+    # and the search's design is close to it
+    v = P._criterion_value(P._information(keep, U[chosen], 8), criterion, H)
+    assert b.efficiency(v, 8) > 0.5
+
+
 # -- the planner ------------------------------------------------------------------------------
 def test_plan_is_seeded_and_identifies_the_full_model(robot):
     a = P.plan_poses(robot, 12, rng=5, candidates=1500, n_holdout=300)
@@ -119,8 +164,11 @@ def test_plan_is_seeded_and_identifies_the_full_model(robot):
     assert set(a.observability) == {"O1", "O2", "O3", "O4", "O5"}
     data = kinecal.simulate_measurements(robot, a.q, 0, noise=BENCH.NOISE)
     assert kinecal.identifiability(robot, data).rank == len(a.identified)
-    c = P.plan_poses(robot, 12, rng=None, candidates=1500, n_holdout=300)
+    c = P.plan_poses(robot, 12, rng=None, candidates=1500, n_holdout=300, bound=False)
     assert isinstance(c.seed, int) and c.seed >= 0
+    assert c.efficiency is None and c.rms_floor is None
+    # the bound: no 12 candidates could do better, and the plan is close to it
+    assert 0.8 < a.efficiency <= 1.0 and a.rms_floor <= a.predicted_rms
 
 
 def test_planned_beats_random_in_criterion_and_prediction(robot):
@@ -285,6 +333,11 @@ def test_cli_plan_predict_and_errors(tmp_path, capsys):
     assert summary["seed"] == 3 and summary["n"] == 10
     for k in ("criterion", "log_det", "O1", "O5", "predicted_mean_mm", "predicted_rms_mm"):
         assert k in summary
+    assert 0 < summary["efficiency"] <= 1 and 0 < summary["rms_floor_mm"] <= summary["predicted_rms_mm"]
+    assert main(["plan", "--robot", "ur10e", "--poses", "10", "--out", str(out), "--seed", "3",
+                 "--candidates", "800", "--holdout", "200", "--criterion", "I"]) == 0
+    assert re.search(r"^efficiency \d+\.\d% \(I\) against the best any 10 of the candidates could "
+                     r"reach; none predicts an rms below \d\.\d{4} mm$", capsys.readouterr().out, re.M)
     lines = out.read_text().splitlines()
     assert lines[0] == "q1,q2,q3,q4,q5,q6" and len(lines) == 11
     assert main(["plan", "--robot", "ur10e", "--predict", str(out), "--noise-mm", "0.02",
@@ -318,3 +371,21 @@ def test_cli_plan_predict_and_errors(tmp_path, capsys):
     assert not new.exists()
     assert main(["plan", "--robot", "ur10e", "--poses", "10"]) == 2
     assert "--out" in capsys.readouterr().err
+
+
+def test_in_a_tracker_cell_planning_beats_random_by_the_issue_margin():
+    # docs/planning.md: in the tracker cell with the reflector's +-30 deg acceptance, 10 seeds
+    # x 20 repetitions observe planned / random 0.76 (D); here the deterministic prediction,
+    # fewer candidates, one seed
+    robot = BENCH.nominal_robot()
+    cons = BENCH.cell_constraints(True, math.radians(30.0))
+    rng = np.random.default_rng(0)
+    Qh = P.feasible_configurations(robot, 400, rng, cons)[0]
+    plan = P.plan_poses(robot, 25, rng=0, candidates=3000, sigma_p=BENCH.NOISE, constraints=cons,
+                        n_holdout=400)
+    assert np.all(cons.feasible(robot, plan.q))
+    planned = P.predict_accuracy(robot, plan.q, holdout=Qh, sigma_p=BENCH.NOISE).mean
+    rand = [P.predict_accuracy(robot, P.feasible_configurations(robot, 25, rng, cons)[0], holdout=Qh,
+                               sigma_p=BENCH.NOISE).mean for _ in range(30)]
+    assert planned <= 0.8 * np.mean(rand) and planned <= 0.85 * np.median(rand)
+    assert plan.efficiency > 0.9

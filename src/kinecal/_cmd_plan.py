@@ -116,7 +116,7 @@ def cmd_plan(args):
     res = plan_poses(robot, args.poses, rng=args.seed, candidates=args.candidates, free=free,
                      fix=fix, orientation=args.orientation, sigma_p=sigma_p, sigma_r=sigma_r,
                      criterion=args.criterion, keep=keep, constraints=constraints,
-                     n_holdout=args.holdout, refine=not args.no_refine)
+                     n_holdout=args.holdout, refine=not args.no_refine, bound=not args.no_bound)
     write_joints(args.out, robot, res.q)
     if args.json:
         print_json({**res.summary(), "out": str(args.out)})
@@ -129,6 +129,10 @@ def cmd_plan(args):
         print(f"{len(res.identified)} parameters; predicted held-out position error at noise "
               f"{sigma_p * 1e3:g} mm: mean {res.predicted_mean * 1e3:.4f} mm, rms "
               f"{res.predicted_rms * 1e3:.4f} mm")
+        if res.efficiency is not None:
+            print(f"efficiency {100 * res.efficiency:.1f}% ({res.criterion}) against the best any "
+                  f"{len(res.q)} of the candidates could reach; none predicts an rms below "
+                  f"{res.rms_floor * 1e3:.4f} mm")
     return 0
 
 
@@ -175,5 +179,7 @@ def register(sub):
     p.add_argument("--min-manipulability", type=float, metavar="W",
                    help="minimum sqrt(det(J J^T)) of that Jacobian")
     p.add_argument("--no-refine", action="store_true", help="skip the local refinement of the poses")
+    p.add_argument("--no-bound", action="store_true",
+                   help="skip the bound on what any N candidate poses could reach (the efficiency line)")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     p.set_defaults(func=cmd_plan)

@@ -564,6 +564,88 @@ def design_search(U, n, *, U_keep=None, criterion="D", H=None, max_sweeps=3):
     return np.array(chosen, dtype=int), exchanges
 
 
+@dataclass(frozen=True)
+class DesignBound:
+    """What no design of ``n`` poses from the candidates can beat (:func:`design_bound`).
+
+    Attributes
+    ----------
+    criterion : str, "D", "A" or "I"
+    bound : float, for D an upper bound on ``log det M``, for A and I a lower bound on
+        ``trace M^-1`` / ``trace M^-1 H``, over every set of ``n`` candidate poses (with the
+        kept ones); certified by convexity at any iteration, not only at convergence
+    approximate : float, the criterion of the approximate optimal design found (weights)
+    weights : array, shape (N,), that design's weights on the candidates (sum ``n``)
+    iterations : int
+    """
+
+    criterion: str
+    bound: float
+    approximate: float
+    weights: np.ndarray
+    iterations: int
+
+    def efficiency(self, value: float, p: int) -> float:
+        """A lower bound on a design's efficiency (1 = as good as any ``n``-pose design can be):
+        D: ``exp((log det M - bound) / p)``, the ratio of geometric-mean eigenvalues; A, I:
+        ``bound / value``, the ratio of the (predicted mean squared) errors."""
+        if self.criterion == "D":
+            return float(math.exp((value - self.bound) / p))
+        return float(self.bound / value)
+
+
+def design_bound(U, n, *, U_keep=None, criterion="D", H=None, rtol=5e-3, max_iter=2000):
+    """The approximate optimal design over the candidates, and the bound it certifies.
+
+    Weights ``w_c >= 0`` with ``sum w_c = n`` relax the choice of ``n`` candidates, so the best
+    weighted design is at least as good as the best exact one. The multiplicative algorithm
+    finds it: with ``A = M(w)^-1`` and ``d_c = trace(U_c A U_c^T)`` (D) or
+    ``trace(U_c A H A U_c^T)`` (A: ``H = I``; I), ``w_c <- w_c d_c / mean`` (D) or
+    ``w_c sqrt(d_c) / mean`` (A, I). The criterion is convex in ``M``, so its tangent at any
+    ``M(w)`` bounds it for every design ``M'`` of ``n`` poses:
+    ``log det M' <= log det M + n max_c d_c - sum_c w_c d_c`` (D) and
+    ``trace M'^-1 H >= trace M^-1 H + sum_c w_c d_c - n max_c d_c`` (A, I). Iterations stop when
+    the bound is within ``rtol`` of the weighted design's value (D: ``rtol * p`` in log det).
+
+    Parameters
+    ----------
+    U : array, shape (N, r, p), column-scaled weighted Jacobians of the candidates
+    n : int, poses of the design
+    U_keep : array, shape (K, r, p), optional, poses in every design
+    criterion : "D", "A" or "I"; H : array (p, p), for "I"
+
+    Returns
+    -------
+    DesignBound
+    """
+    N, r, p = U.shape
+    Hc = np.eye(p) if criterion == "A" else H
+    M0 = _information(U_keep, None, p)
+    flat = U.reshape(N * r, p)
+    w = np.full(N, n / N)
+    for it in range(1, max_iter + 1):
+        M = M0 + (flat * np.repeat(w, r)[:, None]).T @ flat
+        A = np.linalg.inv(M)
+        B = A if criterion == "D" else A @ Hc @ A
+        d = np.einsum("ni,ni->n", flat @ B, flat).reshape(N, r).sum(axis=1)
+        if criterion == "D":
+            value = float(np.linalg.slogdet(M)[1])
+            bound = value + n * d.max() - w @ d
+            gap = (bound - value) / p
+            step = d
+        else:
+            value = float(np.trace(A @ Hc))
+            bound = value + w @ d - n * d.max()
+            gap = (value - bound) / value
+            step = np.sqrt(d)
+        if gap <= rtol or it == max_iter:
+            break
+        w = w * step
+        w *= n / w.sum()
+    return DesignBound(criterion=criterion, bound=float(bound), approximate=value, weights=w,
+                       iterations=it)
+
+
 def _normalised(H, criterion):
     """The I-criterion's ``H`` scaled to trace ``p`` (values of the order of A's); None for A."""
     if criterion == "A" or H is None:
@@ -638,6 +720,11 @@ class PlanResult:
     n_candidates : int, feasible candidates searched; n_drawn : int, configurations drawn
     exchanges : int, improving swaps after the greedy pass; moves : int, local moves
     sigma_p, sigma_r : float; orientation : bool
+    efficiency : float or None, a certified lower bound on the plan's efficiency for its
+        criterion against any set of as many poses from the candidates and the planned poses
+        (1: none is better;
+        :meth:`DesignBound.efficiency`); None when not computed (``bound=False``)
+    rms_floor : float or None, m, no such set predicts a held-out rms below this
     elapsed_s : float
     """
 
@@ -659,6 +746,8 @@ class PlanResult:
     sigma_p: float
     sigma_r: float
     orientation: bool
+    efficiency: float = None
+    rms_floor: float = None
     elapsed_s: float = 0.0
 
     @property
@@ -678,6 +767,8 @@ class PlanResult:
                 "n_candidates": self.n_candidates, "n_drawn": self.n_drawn,
                 "exchanges": self.exchanges, "moves": self.moves, "noise_mm": self.sigma_p * 1e3,
                 "noise_deg": math.degrees(self.sigma_r), "orientation": self.orientation,
+                "efficiency": self.efficiency,
+                "rms_floor_mm": None if self.rms_floor is None else self.rms_floor * 1e3,
                 "elapsed_s": self.elapsed_s}
 
 
@@ -696,7 +787,8 @@ def resolve_seed(rng) -> int:
 
 def plan_poses(robot, n, *, rng=None, candidates=10000, free=None, fix=(), orientation=False,
                sigma_p=DEFAULT_SIGMA_P, sigma_r=DEFAULT_SIGMA_R, criterion="D", keep=None,
-               constraints=None, n_holdout=2000, refine=True, **constraint_args) -> PlanResult:
+               constraints=None, n_holdout=2000, refine=True, bound=True,
+               **constraint_args) -> PlanResult:
     """Choose ``n`` configurations that calibrate ``robot`` best.
 
     Parameters
@@ -718,6 +810,8 @@ def plan_poses(robot, n, *, rng=None, candidates=10000, free=None, fix=(), orien
     n_holdout : int, random feasible configurations for the predicted error (and "I")
     refine : bool, after the exchanges over the candidates, move each pose locally where
         that improves the criterion (:func:`refine_design`)
+    bound : bool, also bound what any ``n`` of the candidates and planned poses could reach
+        (:func:`design_bound`): the plan's ``efficiency`` and the ``rms_floor``
 
     Returns
     -------
@@ -788,6 +882,14 @@ def plan_poses(robot, n, *, rng=None, candidates=10000, free=None, fix=(), orien
     Ustack = (Jd / scale).reshape(-1, len(names))
     M = Ustack.T @ Ustack
     rms, mean, _ = _accuracy(Jd, Jh)
+    efficiency = rms_floor = None
+    if bound:  # over the candidates and the plan's own poses (refined ones are off the grid)
+        Ub = np.concatenate([U, Jd[len(keep):] / scale])
+        floor = design_bound(Ub, n, U_keep=Uk, criterion="I", H=H)
+        rms_floor = math.sqrt(max(floor.bound, 0.0))
+        own = floor if criterion == "I" else design_bound(Ub, n, U_keep=Uk, criterion=criterion, H=H)
+        efficiency = own.efficiency(_criterion_value(M, criterion, None if criterion == "A" else H),
+                                    len(names))
     return PlanResult(q=q, kept=keep, criterion=criterion,
                       value=_criterion_value(M, criterion, None if criterion == "A" else H),
                       log_det=_criterion_value(M, "D", None),
@@ -796,7 +898,7 @@ def plan_poses(robot, n, *, rng=None, candidates=10000, free=None, fix=(), orien
                       unidentifiable=dict(ident.unidentifiable), seed=seed,
                       n_candidates=len(Q), n_drawn=drawn, exchanges=exchanges, moves=moves,
                       sigma_p=sigma_p, sigma_r=sigma_r, orientation=orientation,
-                      elapsed_s=time.perf_counter() - t0)
+                      efficiency=efficiency, rms_floor=rms_floor, elapsed_s=time.perf_counter() - t0)
 
 
 # -- joint files -------------------------------------------------------------------------------
