@@ -234,83 +234,31 @@ def read_targets(path, robot, *, cartesian=False, joint_unit="rad", length_unit=
             raise InputError(f"unknown angle unit {angle_unit!r} (rad or deg)")
         q, _ = read_joint_table(path, robot, joint_unit=joint_unit, length_unit=length_unit, text=text)
         return q, None, True
-    import csv
-    import io
-    from ._data import ANGLE_UNITS, LENGTH_UNITS, UR_PENDANT_JOINTS, _split_unit
-    from ._io import read_text
-    from ._model import JointType
+    from ._data import ANGLE_UNITS, _Table, _check_distinct
     from ._transforms import matrix_from_rotvec, transform_from
-    for unit, table, what in ((joint_unit, ANGLE_UNITS, "joint"), (angle_unit, ANGLE_UNITS, "angle"),
-                              (length_unit, LENGTH_UNITS, "length")):
-        if unit not in table:
-            raise InputError(f"unknown {what} unit {unit!r} ({', '.join(table)})")
-    text = read_text(path) if text is None else text
-    try:
-        table = [r for r in csv.reader(io.StringIO(text))]
-    except csv.Error as exc:
-        raise InputError(f"{path}: not valid CSV ({exc})") from None
-    table = [(i, r) for i, r in enumerate(table, start=1) if r and any(c.strip() for c in r)]
-    if len(table) < 2:
-        raise InputError(f"{path}: needs a header row and at least one data row")
-    header = [_split_unit(h) for h in table[0][1]]
-    lookup = {}
-    for k, (nm, _) in enumerate(header):
-        lookup.setdefault(nm.lower(), k)
-    for urname, j in UR_PENDANT_JOINTS.items():
-        if urname in lookup and robot.n_joints == 6:
-            lookup.setdefault(robot.joint_names[j - 1].lower(), lookup[urname])
-    for j in range(robot.n_joints):
-        if f"q{j + 1}" in lookup:
-            lookup.setdefault(robot.joint_names[j].lower(), lookup[f"q{j + 1}"])
-    jcols = [lookup.get(n.lower()) for n in robot.joint_names]
+    if angle_unit not in ANGLE_UNITS:
+        raise InputError(f"unknown angle unit {angle_unit!r} ({', '.join(ANGLE_UNITS)})")
+    # the measurement CSV's validator, with the joints optional (start joints where given)
+    t = _Table(path, text, robot, None, length_unit, joint_unit)
+    t.rotation_unit = angle_unit
+    jcols = [t.col(jn, required=False) for jn in robot.joint_names]
     have_q = all(c is not None for c in jcols)
-    pcols = [lookup.get(k) for k in ("x", "y", "z")]
-    rcols = [lookup.get(k) for k in ("rx", "ry", "rz")]
-    if not cartesian and not have_q:
-        missing = [n for n, c in zip(robot.joint_names, jcols) if c is None]
-        raise InputError(f"{path}: line 1: missing joint column(s) {', '.join(missing)} "
-                         f"(robot {robot.name!r}: {', '.join(robot.joint_names)})")
-    if cartesian and any(c is None for c in pcols):
-        raise InputError(f"{path}: line 1: Cartesian targets need columns x, y, z")
-    if cartesian and any(c is not None for c in rcols) and any(c is None for c in rcols):
-        raise InputError(f"{path}: line 1: orientation needs rx, ry and rz")
-    orientation = (not cartesian) or all(c is not None for c in rcols)
-
-    def factor(col, kind):
-        unit = header[col][1] or {"joint": joint_unit, "length": length_unit, "angle": angle_unit}[kind]
-        tab = LENGTH_UNITS if kind == "length" else ANGLE_UNITS
-        if unit not in tab:
-            raise InputError(f"{path}: line 1: column {table[0][1][col].strip()!r}: unknown unit {unit!r}")
-        return tab[unit]
-
-    jf = [factor(c, "joint" if t is JointType.REVOLUTE else "length")
-          for c, t in zip(jcols, robot.joint_types)] if have_q else []
-    width = len(header)
-    values = []
-    for line, row in table[1:]:
-        if len(row) != width:
-            raise InputError(f"{path}: line {line}: {len(row)} cells, the header has {width}")
-        vals = []
-        for k, cell in enumerate(row):
-            try:
-                v = float(cell)
-            except ValueError:
-                v = None
-            vals.append(v)
-        needed = (jcols if have_q else []) + (pcols + (rcols if orientation else []) if cartesian else [])
-        for c in needed:
-            if vals[c] is None or not np.isfinite(vals[c]):
-                raise InputError(f"{path}: line {line}: column {table[0][1][c].strip()!r}: "
-                                 f"{row[c]!r} is not a finite number")
-        values.append(vals)
-    q = np.array([[v[c] * f for c, f in zip(jcols, jf)] for v in values]) if have_q else None
-    if not cartesian:
-        return q, None, True
-    p = np.array([[v[c] * factor(c, "length") for c in pcols] for v in values])
+    try:
+        pcols = [t.col(k) for k in ("x", "y", "z")]
+    except InputError as exc:
+        raise InputError(f"{exc}; Cartesian targets need columns x, y, z") from None
+    rcols = [t.col(k, required=False) for k in ("rx", "ry", "rz")]
+    if any(c is not None for c in rcols) and any(c is None for c in rcols):
+        missing = [k for k, c in zip(("rx", "ry", "rz"), rcols) if c is None]
+        raise InputError(f"{path}: line 1: orientation needs rx, ry and rz; missing {', '.join(missing)}")
+    orientation = rcols[0] is not None
+    _check_distinct(t, (jcols if have_q else []) + pcols + rcols)
+    q = t.joints(jcols) if have_q else None
+    p = np.column_stack([t.values(c, "length") for c in pcols])
     if orientation:
-        R = matrix_from_rotvec(np.array([[v[c] * factor(c, "angle") for c in rcols] for v in values]))
+        R = matrix_from_rotvec(np.column_stack([t.values(c, "rotation") for c in rcols]))
     else:
-        R = np.broadcast_to(np.eye(3), (len(values), 3, 3))
+        R = np.broadcast_to(np.eye(3), (len(p), 3, 3))
     return q, transform_from(R, p), orientation
 
 

@@ -176,6 +176,7 @@ class _Table:
             raise InputError(f"unknown joint unit {joint_unit!r} (rad or deg)")
         self.path, self.robot = path, robot
         self.length_unit, self.joint_unit = length_unit, joint_unit
+        self.rotation_unit = "rad"  # rotation-vector columns without a unit in their header
         self.header, self.body = _read_table(path, read_text(path) if text is None else text)
         self.names, self.units = map(list, zip(*(_split_unit(h) for h in self.header)))
         self.lines = np.array([ln for ln, _ in self.body])
@@ -241,7 +242,7 @@ class _Table:
             if unit not in LENGTH_UNITS:
                 raise InputError(f"{where}: unknown length unit {unit!r}")
             return LENGTH_UNITS[unit]
-        unit = unit or (self.joint_unit if kind == "joint" else "rad")
+        unit = unit or (self.joint_unit if kind == "joint" else self.rotation_unit)
         if unit not in ANGLE_UNITS:
             raise InputError(f"{where}: unknown angle unit {unit!r}")
         return ANGLE_UNITS[unit]
