@@ -131,10 +131,11 @@ def test_bound_finds_the_classic_optimal_designs():
     assert b.weights[1:-1].sum() < 2e-3
 
 
+@pytest.mark.parametrize("r", [3, 6])  # position rows; full pose (the information-matrix path)
 @pytest.mark.parametrize("criterion", ["D", "A", "I"])
-def test_no_design_beats_the_bound(criterion):
+def test_no_design_beats_the_bound(criterion, r):
     rng = np.random.default_rng(3)
-    U = rng.normal(size=(300, 3, 8)) * rng.uniform(0.2, 2.0, size=(300, 1, 1))
+    U = rng.normal(size=(300, r, 8)) * rng.uniform(0.2, 2.0, size=(300, 1, 1))
     H = np.cov(rng.normal(size=(8, 40))) if criterion == "I" else None
     keep = U[:2]
     b = P.design_bound(U, 6, U_keep=keep, criterion=criterion, H=H, rtol=0.05)

@@ -622,12 +622,21 @@ def design_bound(U, n, *, U_keep=None, criterion="D", H=None, rtol=5e-3, max_ite
     Hc = np.eye(p) if criterion == "A" else H
     M0 = _information(U_keep, None, p)
     flat = U.reshape(N * r, p)
+    # full-pose rows: each pose's information U_c^T U_c, (N, p*p), halves the time per
+    # iteration (measured; for 3 rows the two are alike), kept while under 128 MiB
+    G = np.einsum("nri,nrj->nij", U, U).reshape(N, p * p) if r > 3 and N * p * p <= 2 ** 24 else None
     w = np.full(N, n / N)
     for it in range(1, max_iter + 1):
-        M = M0 + (flat * np.repeat(w, r)[:, None]).T @ flat
+        if G is None:
+            M = M0 + (flat * np.repeat(w, r)[:, None]).T @ flat
+        else:
+            M = M0 + (w @ G).reshape(p, p)
         A = np.linalg.inv(M)
         B = A if criterion == "D" else A @ Hc @ A
-        d = np.einsum("ni,ni->n", flat @ B, flat).reshape(N, r).sum(axis=1)
+        if G is None:
+            d = np.einsum("ni,ni->n", flat @ B, flat).reshape(N, r).sum(axis=1)
+        else:
+            d = G @ B.reshape(-1)
         if criterion == "D":
             value = float(np.linalg.slogdet(M)[1])
             bound = value + n * d.max() - w @ d
