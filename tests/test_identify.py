@@ -1,5 +1,8 @@
 """Identifiability and identification on the seed's simulation (issue 2, items 5-7)."""
 
+import math
+import warnings
+
 import numpy as np
 import pytest
 
@@ -191,3 +194,37 @@ def test_simulation_is_reproducible_from_its_seed():
     np.testing.assert_array_equal(a.position, b.position)
     q = kinecal.random_configurations(ref, 100, 1)
     assert np.all((q >= ref.limits[:, 0]) & (q <= ref.limits[:, 1]))
+
+
+def test_a_dependency_of_several_columns_together_is_held():
+    # Found by hypothesis (explore profile): an R-R-P-R-R arm whose last joint moves through
+    # 0.01 rad. Every column is 1e-8 away from the span of those before it, yet the set's
+    # scaled condition number was 2.5e8 and LM crawled to its evaluation limit on noise-free
+    # data. The last-admitted parameter of the weakest direction is held instead.
+    rows = [dict(theta=1.5, d=0.1593, a=-0.060955062902736445, alpha=0.0, beta=0.0),
+            dict(theta=-0.5723, d=0.0, a=0.06277460429051862, alpha=0.0, beta=0.0),
+            dict(theta=-2.2539113389511254, d=-0.36380030818980846, a=0.0, alpha=-0.681831429246599, beta=0.0),
+            dict(theta=0.0, d=0.0, a=0.0, alpha=0.0, beta=-0.03450216627206325),
+            dict(theta=0.0, d=0.7036337834145373, a=0.0, alpha=0.0, beta=0.0)]
+    tool = np.eye(4)
+    tool[0, 3] = 0.05
+    robot = kinecal.dh_robot(rows, "standard", joint_types=["revolute", "revolute", "prismatic", "revolute", "revolute"],
+                             limits=[[-0.5723, 0.31515267], [-np.inf, np.inf], [-np.inf, np.inf],
+                                     [-np.inf, np.inf], [0.0, 0.01]], tool=tool)
+    rng = np.random.default_rng(0)
+    q = kinecal.random_configurations(robot, 60, rng)
+    ident = kinecal.identifiability(robot, kinecal.simulate_measurements(robot, q, rng))
+    together = {k: v for k, v in ident.unidentifiable.items() if "together" in v}
+    assert list(together) == ["theta3"] and "theta2" in together["theta3"]
+    assert ident.condition_number <= 1e8
+    names = list(ident.identified)
+    angle = np.array([robot.is_angle[robot.index(n)] for n in names])
+    delta = rng.uniform(-1.0, 1.0, len(names)) * np.where(angle, math.radians(0.2), 2e-3)
+    truth = robot.with_params(robot.params[[robot.index(n) for n in names]] + delta, names)
+    data = kinecal.simulate_measurements(truth, q, rng, noise=0.0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        res = kinecal.calibrate(robot, data)
+    qh = kinecal.random_configurations(robot, 20, rng)
+    err = kinecal.forward_kinematics(res.robot, qh)[:, :3, 3] - kinecal.forward_kinematics(truth, qh)[:, :3, 3]
+    assert np.abs(err).max() < 1e-8

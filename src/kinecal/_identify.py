@@ -201,12 +201,22 @@ def identifiability(robot: Robot, data, free=None, *, J=None, tol=DEPENDENCY_TOL
         Rg[:k, k] = c
         Rg[k, k] = res
         chosen.append(n)
-    if chosen:
+    s, Vt, cond = np.zeros(0), np.zeros((0, 0)), np.inf
+    while chosen:
         A = np.column_stack([cols[c] / norms[c] for c in chosen])
         _, s, Vt = np.linalg.svd(A, full_matrices=False)
         cond = float(s[0] / s[-1]) if s[-1] > 0 else np.inf
-    else:
-        s, Vt, cond = np.zeros(0), np.zeros((0, 0)), np.inf
+        if cond * DEPENDENCY_TOL <= 1.0:
+            break
+        # each column is DEPENDENCY_TOL away from the span of those before it, and yet the
+        # set is: a combination of several is the dependency. Hold the last-admitted of them
+        v = np.abs(Vt[-1])
+        part = [i for i in range(len(chosen)) if v[i] > 0.1 * v.max()]
+        drop = part[-1]
+        others = sorted((i for i in part if i != drop), key=lambda i: -v[i])
+        held[chosen[drop]] = ("indistinguishable from " + ", ".join(chosen[i] for i in others[:4])
+                              + f" together (condition number {cond:.2g})")
+        del chosen[drop]
     weak = []
     if cond > ILL_CONDITIONED:
         for i in range(len(s) - 1, max(len(s) - 4, -1), -1):
