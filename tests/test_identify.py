@@ -1,12 +1,10 @@
 """Identifiability and identification on the seed's simulation (issue 2, items 5-7)."""
 
-import math
-import warnings
-
 import numpy as np
 import pytest
 
 import kinecal
+from recovery import noise_free_recovery
 
 NOISE = 0.05e-3
 
@@ -211,20 +209,8 @@ def test_a_dependency_of_several_columns_together_is_held():
     robot = kinecal.dh_robot(rows, "standard", joint_types=["revolute", "revolute", "prismatic", "revolute", "revolute"],
                              limits=[[-0.5723, 0.31515267], [-np.inf, np.inf], [-np.inf, np.inf],
                                      [-np.inf, np.inf], [0.0, 0.01]], tool=tool)
-    rng = np.random.default_rng(0)
-    q = kinecal.random_configurations(robot, 60, rng)
-    ident = kinecal.identifiability(robot, kinecal.simulate_measurements(robot, q, rng))
+    err, ident = noise_free_recovery(robot, np.random.default_rng(0))
     together = {k: v for k, v in ident.unidentifiable.items() if "together" in v}
     assert list(together) == ["theta3"] and "theta2" in together["theta3"]
     assert ident.condition_number <= 1e8
-    names = list(ident.identified)
-    angle = np.array([robot.is_angle[robot.index(n)] for n in names])
-    delta = rng.uniform(-1.0, 1.0, len(names)) * np.where(angle, math.radians(0.2), 2e-3)
-    truth = robot.with_params(robot.params[[robot.index(n) for n in names]] + delta, names)
-    data = kinecal.simulate_measurements(truth, q, rng, noise=0.0)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        res = kinecal.calibrate(robot, data)
-    qh = kinecal.random_configurations(robot, 20, rng)
-    err = kinecal.forward_kinematics(res.robot, qh)[:, :3, 3] - kinecal.forward_kinematics(truth, qh)[:, :3, 3]
-    assert np.abs(err).max() < 1e-8
+    assert err < 1e-8

@@ -20,6 +20,7 @@ from kinecal._cli import main
 from kinecal._data import read_measurements
 from kinecal._robotfile import robot_from_dict
 
+from recovery import noise_free_recovery
 from reliability_script import load
 
 # KINECAL_HYPOTHESIS_EXAMPLES=2000 for a long hunt; 20 keeps the suite fast
@@ -350,16 +351,5 @@ def test_noise_free_identification_of_random_robots(robot, seed):
     nominal structure holds parameters that the perturbed point makes separable, and the fit
     can miss by a fraction of the perturbation (0.2 mm from 2 mm on a P-R chain; reported,
     the engine's "second look at the fitted tool point" does not admit them there)."""
-    rng = np.random.default_rng(seed)
-    q = kinecal.random_configurations(robot, 60, rng)
-    names = list(kinecal.identifiability(robot, kinecal.simulate_measurements(robot, q, rng)).identified)
-    angle = np.array([robot.is_angle[robot.index(n)] for n in names])
-    delta = rng.uniform(-1.0, 1.0, len(names)) * np.where(angle, math.radians(0.2), 2e-3)
-    truth = robot.with_params(robot.params[[robot.index(n) for n in names]] + delta, names)
-    data = kinecal.simulate_measurements(truth, q, rng, noise=0.0)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        res = kinecal.calibrate(robot, data)
-    qh = kinecal.random_configurations(robot, 20, rng)
-    err = kinecal.forward_kinematics(res.robot, qh)[:, :3, 3] - kinecal.forward_kinematics(truth, qh)[:, :3, 3]
-    assert np.abs(err).max() < 1e-8
+    err, _ = noise_free_recovery(robot, np.random.default_rng(seed))
+    assert err < 1e-8
