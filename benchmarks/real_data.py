@@ -1,7 +1,7 @@
 """kinecal on the peer's real data (FIGAROH's TIAGo, TALOS and UR10 examples), beside its
 published figures.
 
-    .venv/bin/python benchmarks/real_data.py [--markdown]
+    .venv/bin/python benchmarks/real_data.py [--markdown] [--variants] [--ties]
 
 For each data set and error model: the number of parameters identified, the training
 position RMSE and, for TIAGo, the RMSE on the held-out session of another day (the model
@@ -16,11 +16,16 @@ TIAGo's torso lift joint is part of the chain; the measured point is marker ``x1
 UR10 measures a 6-D pose (``x1,y1,z1`` and roll-pitch-yaw ``phix1,phiy1,phiz1``), so its
 tool frame has 6 parameters; position and orientation are weighted with kinecal's default
 sigmas (0.1 mm, 1 mrad). Nothing is tuned to the held-out data.
+
+``--variants``: TIAGo's full-model variants decided on the training session. ``--ties``:
+TIAGo's full-model parameter sets, kinecal's beside FIGAROH's selection rule in exact
+arithmetic and with numpy's non-pivoted QR, and the ties between them (docs/real-data.md).
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import sys
 import time
 import warnings
@@ -30,6 +35,9 @@ import numpy as np
 
 import kinecal
 from kinecal._errormodels import candidate_parameters, dh_from_chain
+from kinecal._identify import ILL_CONDITIONED, _column_equivalent, identifiability, register_frames, residuals
+from kinecal._kinematics import identification_jacobian
+from kinecal._model import AXES, Convention, Element, Motion
 from kinecal._transforms import matrix_from_rpy
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -64,15 +72,20 @@ def ur10_data(robot, path):
                                 source=str(path), joint_names=robot.joint_names)
 
 
+def tiago():
+    """TIAGo's chain, its training session (2021-11-30) and its held-out session (2021-11-26)."""
+    robot = load(REAL / "tiago-mocap/tiago_48_schunk.urdf", "wrist_ft_tool_link")
+    tdir = REAL / "tiago-mocap"
+    return (robot,
+            kinecal.read_measurements(tdir / "qualisys_2021-11-30_static_postures.csv", robot, columns=XYZ),
+            kinecal.read_measurements(tdir / "qualisys_2021-11-26_static_postures.csv", robot, columns=XYZ))
+
+
 def data_sets():
-    tiago = load(REAL / "tiago-mocap/tiago_48_schunk.urdf", "wrist_ft_tool_link")
     talos = load(REAL / "talos-left-arm/talos_full_v2.urdf", "gripper_left_base_link")
     ur10 = load(REAL / "ur10-handeye/ur10_robot.urdf", "wrist_3_link")
-    tdir = REAL / "tiago-mocap"
     return [
-        ("TIAGo", tiago,
-         kinecal.read_measurements(tdir / "qualisys_2021-11-30_static_postures.csv", tiago, columns=XYZ),
-         kinecal.read_measurements(tdir / "qualisys_2021-11-26_static_postures.csv", tiago, columns=XYZ)),
+        ("TIAGo", *tiago()),
         ("TALOS left arm", talos,
          kinecal.read_measurements(REAL / "talos-left-arm/talos_left_arm_02_10_contact.csv", talos,
                                    columns=XYZ), None),
@@ -133,8 +146,7 @@ def variants():
     by PRESS, and a Gaussian prior whose width is chosen by leave-one-out on the training
     session. Each is decided on the training session alone; the held-out RMSE is reported."""
     from kinecal._errormodels import select_by_press
-    from kinecal._identify import register_frames
-    name, robot, train, held = data_sets()[0]
+    robot, train, held = tiago()
     free = candidate_parameters(robot, "full")
     out = []
     reg = register_frames(robot, train)
@@ -158,11 +170,256 @@ def variants():
     return "\n".join(lines)
 
 
+# -- TIAGo's full model: the structural ties behind FIGAROH's parameter sets (--ties) ------------
+SIX = ("dpx", "dpy", "dpz", "dphix", "dphiy", "dphiz")
+FRAMES = tuple(f"base.{k}" for k in ("x", "y", "z", "yaw", "pitch", "roll")) + ("tool.x", "tool.y", "tool.z")
+
+
+def six_per_joint(robot):
+    """FIGAROH's full-model parametrisation on kinecal's chain: per joint, its URDF origin (held
+    at nominal), then ``Tx(dpx) Ty(dpy) Tz(dpz) Rx(dphix) Ry(dphiy) Rz(dphiz)`` in the joint
+    frame, then the motion (whose offset is not a candidate: it equals ``dphiz``, or ``dpz``
+    for a prismatic joint, both about z on TIAGo). FIGAROH composes ``origin * SE3(exp3(dphi),
+    dp) * motion`` (figaroh-plus ``update_joint_placement``); ``Rx Ry Rz`` and ``exp3`` agree to
+    first order. The nominal robot's kinematics are unchanged (its tilts, zero, are dropped).
+
+    Returns
+    -------
+    robot : Robot, ``j.dpx .. j.dphiz`` named after each joint ``j``
+    candidates : list of str, base, tool and the six of every joint, in chain order
+    """
+    out = []
+    for e in robot.elements:
+        kind = e.name.rsplit(".", 1)[-1]
+        if kind.startswith("tilt"):
+            if e.value != 0.0:
+                raise ValueError(f"{e.name} = {e.value}: six_per_joint takes a nominal URDF chain")
+            continue
+        if e.joint >= 0:
+            j = e.name.rsplit(".", 1)[0]
+            out += [Element(f"{j}.{s}", m, tuple(AXES[s[-1]]), 0.0)
+                    for s, m in zip(SIX, (Motion.TRANSLATION,) * 3 + (Motion.ROTATION,) * 3)]
+        out.append(e)
+    six = dataclasses.replace(robot, name=robot.name + "-six", convention=Convention.CHAIN,
+                              elements=tuple(out), _compiled=None)
+    return six, [n for n in six.param_names if n.startswith(("base.", "tool.")) or n.rsplit(".", 1)[-1] in SIX]
+
+
+def ordered_residuals(A, tol, always=0):
+    """Ordered Gram-Schmidt of the columns of ``A`` (exact up to rounding, unlike a
+    non-pivoted QR once a dependent column has come): the residual of each column outside the
+    span of the kept columns before it; a column is kept when that exceeds ``tol`` (absolute)
+    or it is one of the first ``always``.
+
+    Parameters
+    ----------
+    A : array, shape (N, p)
+
+    Returns
+    -------
+    kept : bool array, shape (p,)
+    residual : array, shape (p,)
+    """
+    Q = np.zeros((A.shape[0], A.shape[1]))
+    kept, residual, m = np.zeros(A.shape[1], bool), np.zeros(A.shape[1]), 0
+    for k in range(A.shape[1]):
+        w = A[:, k].copy()
+        for _ in range(2):  # twice is enough (Kahan-Parlett)
+            w -= Q[:, :m] @ (Q[:, :m].T @ w)
+        residual[k] = np.linalg.norm(w)
+        kept[k] = residual[k] > tol or k < always
+        if residual[k] > tol:
+            Q[:, m] = w / residual[k]
+            m += 1
+    return kept, residual
+
+
+def figaroh_structural(six, candidates, n_samples, *, exact=True, rows="world", seed=0, tol_qr=1e-6):
+    """FIGAROH's structural selection of the full model's joint parameters (figaroh-plus
+    ``calculate_base_kinematics_regressor`` with ``tol_qr=1e-6`` as ``create_param_list`` calls
+    it): the position Jacobian of the nominal tool frame at ``n_samples`` configurations drawn
+    within the limits (seeded), joint columns only, unscaled (m/m, m/rad), columns of norm
+    below 1e-6 out, then, in candidate order, a column kept when its ``|R_ii|`` exceeds
+    ``tol_qr``. ``exact``: ``|R_ii|`` as exact arithmetic has it (:func:`ordered_residuals`);
+    otherwise numpy's non-pivoted QR, as FIGAROH computes it. ``rows``: ``"world"`` (kinecal's
+    Jacobian) or ``"tool"`` (the same rows in the tool frame, FIGAROH's LOCAL regressor):
+    orthogonal row transforms leave the exact residuals unchanged, not the QR's rounding.
+    FIGAROH then renames the first six kept (the torso's, which span the base frame's errors)
+    to the base frame's: they are not returned.
+
+    Returns
+    -------
+    joints : list of str, the joint parameters kept after the first six
+    value : dict name -> the residual (exact) or ``|R_ii|`` (QR) of every nonzero column
+    """
+    names = list(six.param_names)
+    jn = [n for n in candidates if not n.startswith(("base.", "tool."))]
+    q = kinecal.random_configurations(six, n_samples, seed)
+    T, J = identification_jacobian(six, q, orientation=False, columns=[names.index(n) for n in jn])
+    J = J[:, :3]
+    if rows == "tool":
+        J = np.swapaxes(T[:, :3, :3], 1, 2) @ J
+    A = J.reshape(-1, len(jn))
+    nz = np.linalg.norm(A, axis=0) >= 1e-6
+    A, jn = A[:, nz], [n for n, k in zip(jn, nz) if k]
+    if exact:
+        kept, value = ordered_residuals(A, tol_qr)
+    else:
+        value = np.abs(np.diag(np.linalg.qr(A, mode="r")))
+        kept = value > tol_qr
+    chosen = [n for n, k in zip(jn, kept) if k]
+    if not all(n.startswith(six.joint_names[0] + ".") for n in chosen[:6]):
+        raise RuntimeError(f"the first six kept are not the first joint's: {chosen[:6]}")
+    return chosen[6:], dict(zip(jn, value))
+
+
+def figaroh_data_level(six, data, joints, tol=1e-4):
+    """FIGAROH's data-level step (``eliminate_absorbed_parameters``): the measurement Jacobian
+    at the training postures and the closed-form frames, unit columns, ordered Gram-Schmidt with
+    the base frame and the marker point first (always kept), then ``joints`` in order; a joint
+    parameter whose residual is at most ``tol`` is dropped.
+
+    Returns
+    -------
+    kept : list of str, frames then the kept joint parameters
+    dropped : dict name -> residual
+    """
+    order = list(FRAMES) + list(joints)
+    names = list(six.param_names)
+    reg = register_frames(six, data)
+    _, J = identification_jacobian(reg, data.q, orientation=False, columns=[names.index(n) for n in order])
+    A = J[:, :3].reshape(-1, len(order))
+    keep, res = ordered_residuals(A / np.linalg.norm(A, axis=0), tol, always=len(FRAMES))
+    return ([n for n, k in zip(order, keep) if k],
+            {n: float(r) for n, r, k in zip(order, res, keep) if not k})
+
+
+def figaroh_select(six, candidates, data, **kw):
+    """FIGAROH's full-model parameter set: :func:`figaroh_structural` (``n_samples`` = the
+    training rows, as FIGAROH's ``NbSample``), then :func:`figaroh_data_level`.
+
+    Returns
+    -------
+    kept : list of str; dropped : dict (data level); value : dict (structural)
+    """
+    joints, value = figaroh_structural(six, candidates, len(data), **kw)
+    kept, dropped = figaroh_data_level(six, data, joints)
+    return kept, dropped, value
+
+
+def _swapped(names, swaps):
+    drop = {out for _, out in swaps}
+    return [n for n in names if n not in drop] + [inn for inn, _ in swaps]
+
+
+def tie_breaks(six, candidates, train, result):
+    """The training data's own ways to break the structural ties: every parameter the nominal
+    structure holds but the fitted model separates (the one ``calibrate``'s second look
+    considers) may replace one identified joint parameter where the set keeps its nominal rank
+    (a swap within a tie); single swaps and pairs of disjoint ones.
+
+    Returns
+    -------
+    list of tuple of (in, out) swaps, the empty one first
+    """
+    fitted = result.robot
+    look = identifiability(fitted, train, candidates, tol=1.0 / ILL_CONDITIONED,
+                           J=_column_equivalent(residuals(fitted, train)[1]), first=result.identified)
+    incoming = [n for n in look.identified if n not in result.identified]
+    J0 = _column_equivalent(residuals(six, train)[1])
+    joints = [n for n in result.identified if not n.startswith(("base.", "tool."))]
+
+    def full_rank(names):
+        return identifiability(six, train, names, J=J0).rank == len(names)
+
+    single = [((p, m),) for p in incoming for m in joints if full_rank(_swapped(result.identified, [(p, m)]))]
+    pairs = [a + b for i, a in enumerate(single) for b in single[i + 1:]
+             if a[0][0] != b[0][0] and a[0][1] != b[0][1]
+             and full_rank(_swapped(result.identified, a + b))]
+    return [()] + single + pairs
+
+
+def _short(name):
+    return f"`{name.replace('_joint.', ' ')}`"
+
+
+def _label(swaps):
+    return " and ".join(f"{_short(i)} for {_short(o)}" for i, o in swaps)
+
+
+def ties():
+    """TIAGo's full model: kinecal's set, FIGAROH's rule in exact arithmetic and with numpy's
+    QR, the FIGAROH-macOS tie-break (a diagnostic) and the training data's own tie-breaks."""
+    robot, train, held = tiago()
+    t0 = time.perf_counter()
+    rows, notes = [], []
+
+    def fit(label, names, how, loo=False):
+        res = kinecal.calibrate(six, train, free=names)
+        if res.rank != len(names):
+            raise RuntimeError(f"{label}: {res.rank} of {len(names)} identified")
+        cv = kinecal.cross_validate(six, train, k=len(train), rng=0, free=names)["rms_mm"] if loo else None
+        rows.append([label, res.rank, rms_mm(res.robot, train), cv, rms_mm(res.robot, held), how])
+        return res
+
+    full = kinecal.calibrate(robot, train, free=candidate_parameters(robot, "full"))
+    rows.append(["kinecal `full` (the URDF chain, nine elements per joint), the default", full.rank,
+                 rms_mm(full.robot, train), None, rms_mm(full.robot, held), "kinecal's identifiability analysis"])
+    six, cand = six_per_joint(robot)
+    own = kinecal.calibrate(six, train, free=cand)
+    kin = list(own.identified)
+    notes.append(f"kinecal's analysis of the six-per-joint chain identifies {own.rank} parameters: training "
+                 f"{own.rms_mm:.3f} mm, held-out {rms_mm(own.robot, held):.3f} mm, the fit of `full`")
+    ex, ex_drop, ex_res = figaroh_select(six, cand, train, exact=True)
+    fit("FIGAROH's rule in exact arithmetic (six per joint; ordered Gram-Schmidt, unscaled, "
+        "abs. tol 1e-6; data level 1e-4)", ex, "FIGAROH's documented rule: "
+        + ("**kinecal's set**" if set(ex) == set(kin) else "NOT kinecal's set"))
+    notes.append("FIGAROH's data level drops " + ", ".join(f"{_short(n)} (residual {r:.1e})" for n, r in ex_drop.items()))
+    for frame, where in (("world", "kinecal's Jacobian"), ("tool", "the same rows in the tool frame")):
+        qr, _, qr_diag = figaroh_select(six, cand, train, exact=False, rows=frame)
+        lost, extra = [n for n in ex if n not in qr], [n for n in qr if n not in ex]
+        how = "FIGAROH's code path: " + ("the exact rule's set" if not lost + extra else
+                                         "lost " + ", ".join(map(_short, lost))
+                                         + ("; gained " + ", ".join(map(_short, extra)) if extra else ""))
+        fit(f"FIGAROH's rule with numpy's non-pivoted QR, abs(R_ii) > 1e-6, on {where}", qr, how)
+        notes.append(f"QR on {where}: " + "; ".join(
+            f"{_short(n)} exact residual {ex_res[n]:.3g}, QR abs(R_ii) {qr_diag[n]:.2g}" for n in ("arm_2_joint.dpz",)))
+    macos = (("arm_7_joint.dpx", "arm_6_joint.dphiz"),)
+    res = fit(f"kinecal's set with {_label(macos)} (arm_6's joint offset)", _swapped(kin, macos),
+              "**diagnostic, not a selection**: the swap that matches FIGAROH-macOS's published "
+              "1.64 / 3.07 mm, found by matching them (held-out included)", loo=True)
+    scored = {macos: (2 * res.cost, rows[-1][3], len(rows) - 1)}
+    found = tie_breaks(six, cand, train, own)
+    for swaps in found:
+        if swaps not in scored:
+            res = fit("kinecal's tie-break (the earlier joint)" if not swaps else f"tie-break: {_label(swaps)}",
+                      _swapped(kin, swaps), "training data: a swap within a tie", loo=True)
+            scored[swaps] = (2 * res.cost, rows[-1][3], len(rows) - 1)
+    for k, what in ((0, "training RSS"), (1, "training LOO")):
+        rows[min(scored.values(), key=lambda v: v[k])[2]][-1] += f"; **lowest {what}**"
+    notes.append("swaps within a tie: every parameter the nominal structure holds and the fitted model "
+                 "separates (" + ", ".join(sorted({_short(i) for s in found for i, _ in s}))
+                 + ") for an identified joint parameter, where the set keeps its nominal rank; singly and in pairs")
+    t = {n: abs(own.corrections[n]) / own.std_errors[n] for n in kin if not n.startswith(("base.", "tool."))}
+    least = min(t, key=t.get)
+    fit(f"kinecal's {own.rank} minus its least significant joint parameter ({_short(least)}, t = {t[least]:.2f})",
+        [n for n in kin if n != least], "training only, to the issue's 30-parameter budget")
+    lines = ["| TIAGo full model, parameter set | params | training RMSE mm | training LOO mm "
+             "| held-out RMSE mm | how the set is chosen |", "|---|---|---|---|---|---|"]
+    lines += [f"| {a} | {p} | {tr:.3f} | {_f(cv, 3)} | {h:.3f} | {how} |" for a, p, tr, cv, h, how in rows]
+    lines += [""] + [f"- {n}" for n in notes]
+    lines.append(f"\n(trained on 2021-11-30, {len(train)} rows; held out 2021-11-26, {len(held)} rows; "
+                 f"LOO: leave-one-out on the training rows; {time.perf_counter() - t0:.0f} s)")
+    return "\n".join(lines)
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--markdown", action="store_true", help="also print the identified names")
     ap.add_argument("--variants", action="store_true",
                     help="also TIAGo's full-model variants (about a minute)")
+    ap.add_argument("--ties", action="store_true",
+                    help="also TIAGo's full-model parameter sets: kinecal's, FIGAROH's rule, the ties between them")
     args = ap.parse_args(argv)
     rows = run()
     print(table(rows))
@@ -172,6 +429,9 @@ def main(argv=None):
     if args.variants:
         print()
         print(variants())
+    if args.ties:
+        print()
+        print(ties())
     if args.markdown:
         for r in rows:
             print(f"\n{r['data']}, {r['model']}: {', '.join(r['identified'])}")
