@@ -83,6 +83,12 @@ def test_numpy_qr_loses_a_parameter_by_rounding(tiago):
     qr, _, diag = figaroh_select(six, cand, train, exact=False)
     lost = "arm_2_joint.dpz"
     assert residual[lost] > 1  # 2.63 (m/m over 37 configurations): clearly independent
-    assert diag[lost] < 1e-10  # this machine's LAPACK: 1.4e-15 (rounding, figaroh-plus#113)
-    assert set(qr) == set(exact) - {lost}
-    assert kinecal.calibrate(six, train, free=qr).rank == 30
+    # after an exactly dependent column, |R_ii| is rounding, not the residual: 1.4e-15 with
+    # this machine's LAPACK, 1.3e-4 with the rows in the tool frame; whether it falls below
+    # FIGAROH's 1e-6 is the platform's (figaroh-plus#113), so both outcomes are checked
+    assert diag[lost] < 1e-3 * residual[lost]
+    if diag[lost] <= 1e-6:
+        assert set(qr) == set(exact) - {lost}
+        assert kinecal.calibrate(six, train, free=qr).rank == 30
+    else:
+        assert set(qr) == set(exact)
