@@ -1,7 +1,7 @@
 """kinecal on the peer's real data (FIGAROH's TIAGo, TALOS and UR10 examples), beside its
 published figures.
 
-    .venv/bin/python benchmarks/real_data.py [--markdown] [--variants] [--ties]
+    .venv/bin/python benchmarks/real_data.py [--markdown] [--variants] [--ties] [--compliance]
 
 For each data set and error model: the number of parameters identified, the training
 position RMSE and, for TIAGo, the RMSE on the held-out session of another day (the model
@@ -20,6 +20,8 @@ sigmas (0.1 mm, 1 mrad). Nothing is tuned to the held-out data.
 ``--variants``: TIAGo's full-model variants decided on the training session. ``--ties``:
 TIAGo's full-model parameter sets, kinecal's beside FIGAROH's selection rule in exact
 arithmetic and with numpy's non-pivoted QR, and the ties between them (docs/real-data.md).
+``--compliance``: TIAGo with a gravity-driven joint compliance ``q + c * tau(q)`` (torques from
+the URDF's inertials), a pre-registered experiment with post-hoc placebo controls.
 """
 
 from __future__ import annotations
@@ -413,11 +415,270 @@ def ties():
     return "\n".join(lines)
 
 
+# -- TIAGo: joint compliance under gravity, a pre-registered experiment (--compliance) ---------
+GRAVITY = (0.0, 0.0, -9.81)  # m/s^2, in the URDF's root frame (base_footprint)
+TIAGO_URDF = REAL / "tiago-mocap/tiago_48_schunk.urdf"
+TIAGO_ARM = tuple(f"arm_{i}_joint" for i in range(1, 8))
+
+
+def gravity_torques(urdf, q_names, q, joints, g=GRAVITY):
+    """Gravity torque about each revolute joint in ``joints`` (N m): the masses of every
+    link beyond it (``<inertial>``: mass at its origin's ``xyz``; links past the chain's tip,
+    such as a gripper, included), the nominal URDF, ``q`` for the joints ``q_names`` and 0
+    for every other movable joint, ``g`` in the root frame.
+
+    Parameters
+    ----------
+    q : array, shape (M, len(q_names))
+
+    Returns
+    -------
+    tau : array, shape (M, len(joints)); link_frames : dict link -> array (M, 4, 4)
+    """
+    from kinecal._transforms import matrix_from_axis_angle
+    from kinecal._urdf import parse_urdf
+    root, ujoints, _ = parse_urdf(urdf)
+    q = np.atleast_2d(q)
+    M, col = len(q), {n: k for k, n in enumerate(q_names)}
+    mass = {}
+    for link in root.findall("link"):
+        el = link.find("inertial")
+        if el is not None:
+            o = el.find("origin")
+            mass[link.get("name")] = (float(el.find("mass").get("value")),
+                                      np.array([float(v) for v in (o.get("xyz", "0 0 0") if o is not None
+                                                                   else "0 0 0").split()]))
+    below = {}
+    for j in ujoints:
+        below.setdefault(j.parent, []).append(j)
+    top = ({j.parent for j in ujoints} - {j.child for j in ujoints}).pop()
+    frames, at = {top: np.broadcast_to(np.eye(4), (M, 4, 4))}, {}
+    stack = [top]
+    while stack:
+        link = stack.pop()
+        for j in below.get(link, []):
+            at[j.name] = frames[link] @ j.origin
+            v = q[:, col[j.name]] if j.name in col else np.zeros(M)
+            motion = np.broadcast_to(np.eye(4), (M, 4, 4)).copy()
+            if j.type in ("revolute", "continuous"):
+                motion[:, :3, :3] = matrix_from_axis_angle(j.axis, v)
+            elif j.type == "prismatic":
+                motion[:, :3, 3] = v[:, None] * j.axis
+            frames[j.child] = at[j.name] @ motion
+            stack.append(j.child)
+    tau = np.zeros((M, len(joints)))
+    for k, name in enumerate(joints):
+        j = next(u for u in ujoints if u.name == name)
+        if j.type not in ("revolute", "continuous"):
+            raise ValueError(f"{name}: a gravity torque is about a revolute joint, not a {j.type} one")
+        sub, todo = [], [j.child]
+        while todo:
+            sub.append(todo.pop())
+            todo += [u.child for u in below.get(sub[-1], [])]
+        p, moment = at[name][:, :3, 3], np.zeros((M, 3))
+        for link in (s for s in sub if s in mass):
+            m, c = mass[link]
+            moment += np.cross(frames[link][:, :3, :3] @ c + frames[link][:, :3, 3] - p, m * np.asarray(g))
+        tau[:, k] = np.einsum("mi,mi->m", at[name][:, :3, :3] @ j.axis, moment)
+    return tau, frames
+
+
+class Compliant:
+    """A fitted geometry (``names`` of ``start``) and compliances ``c`` of the joints ``cj``
+    (indices into the joint vector): the chain moves as if at ``q + c * tau(q)``."""
+
+    def __init__(self, start, names, cj):
+        self.start, self.names, self.cj = start, list(names), list(cj)
+        pn = list(start.param_names)
+        self.columns = [pn.index(n) for n in self.names] + [
+            pn.index(f"{start.joint_names[j]}.offset") for j in self.cj]  # d/dq_j = d/d offset_j
+
+    def moved(self, x, data, tau):
+        """The robot at ``x`` and the data at its effective joints."""
+        q = data.q.copy()
+        q[:, self.cj] += x[len(self.names):] * tau[:, self.cj]
+        return self.start.with_params(x[:len(self.names)], names=self.names), dataclasses.replace(data, q=q)
+
+    def residuals(self, x, data, tau, jacobian=True):
+        """kinecal's weighted residuals; Jacobian columns: geometry, then ``J_q[:, j] tau_j``."""
+        r, J = residuals(*self.moved(x, data, tau), jacobian=jacobian, columns=self.columns)
+        if jacobian:
+            J[:, len(self.names):] *= np.repeat(tau[:, self.cj], 3, axis=0)
+        return r, J
+
+    def fit(self, data, tau):
+        from scipy.optimize import least_squares
+        x0 = np.concatenate([self.start.params[self.columns[:len(self.names)]], np.zeros(len(self.cj))])
+        sol = least_squares(lambda x: self.residuals(x, data, tau, False)[0], x0,
+                            jac=lambda x: self.residuals(x, data, tau)[1], method="lm", x_scale="jac",
+                            ftol=1e-15, xtol=1e-15, gtol=1e-15, max_nfev=20000)
+        return sol.x
+
+    def rms_mm(self, x, data, tau):
+        return rms_mm(*self.moved(x, data, tau))
+
+
+def separable(model, data, tau, tol=1.0 / ILL_CONDITIONED):
+    """The compliances the data can tell from the geometry: unit columns at the start model,
+    the geometry first, then each joint's in chain order, kept when its component outside
+    the span of those before is at least ``tol`` (kinecal's second-look tolerance)."""
+    x0 = np.concatenate([model.start.params[model.columns[:len(model.names)]], np.zeros(len(model.cj))])
+    _, J = model.residuals(x0, data, tau)
+    norm = np.linalg.norm(J, axis=0)
+    ng = len(model.names)
+    Q = np.linalg.qr(J[:, :ng] / norm[:ng])[0]
+    keep = []
+    for k, j in enumerate(model.cj):
+        w = J[:, ng + k] / max(norm[ng + k], 1e-300)
+        for _ in range(2):
+            w = w - Q @ (Q.T @ w)
+        if norm[ng + k] > 1e-12 * norm.max() and np.linalg.norm(w) >= tol:
+            keep.append(j)
+            Q = np.column_stack([Q, w / np.linalg.norm(w)])
+    return keep
+
+
+def f_test(rss0, rss1, k, dof):
+    """F statistic and p-value of ``k`` added parameters, ``dof`` residual degrees of freedom."""
+    from scipy import stats
+    F = ((rss0 - rss1) / k) / (rss1 / dof)
+    return F, float(stats.f.sf(F, k, dof))
+
+
+def compliance_fit(robot, train, base, cj, tau):
+    """kinecal's fit of ``base``, then geometry and compliances ``cj`` from there."""
+    res = kinecal.calibrate(robot, train, free=candidate_parameters(robot, base))
+    model = Compliant(res.robot, res.identified, cj)
+    return res, model, model.fit(train, tau)
+
+
+def compliance():
+    """TIAGo, joint compliance under gravity (pre-registered: the models, which compliances are
+    kept and what is reported were fixed before any fit; nothing is decided on the held-out
+    session). Then post-hoc controls of V1: placebo torques (gravity along x or y; the rows
+    of tau permuted, seeded) and the compliances of the joints with torques above 1 N m."""
+    robot, train, held = tiago()
+    t0 = time.perf_counter()
+    jn = list(robot.joint_names)
+    arm = [jn.index(n) for n in TIAGO_ARM]
+
+    def taus(data, g=GRAVITY):
+        out = np.zeros((len(data), len(jn)))
+        out[:, arm] = gravity_torques(TIAGO_URDF, jn, data.q, TIAGO_ARM, g)[0]
+        return out
+
+    t_tr, t_ho = taus(train), taus(held)
+    n_obs = 3 * len(train)
+    rows, notes = [], []
+    for label, base in (("V1", "joint-offsets"), ("V2", "registration"), ("V3", "full")):
+        res, start, _ = compliance_fit(robot, train, base, arm, t_tr)
+        keep = separable(start, train, t_tr)
+        model = Compliant(res.robot, res.identified, keep)
+        x = model.fit(train, t_tr)
+        r, J = model.residuals(x, train, t_tr)
+        p, k = len(x), len(keep)
+        cov = float(r @ r) / (n_obs - p) * np.linalg.pinv(J.T @ J)
+        se = np.sqrt(np.diag(cov))[res.rank:]
+        c = x[res.rank:]
+        F, pv = f_test(2 * res.cost, float(r @ r), k, n_obs - p)
+        loo, loo0 = [], []
+        for i in range(len(train)):
+            rest = np.setdiff1d(np.arange(len(train)), [i])
+            ri, mi, xi = compliance_fit(robot, train.subset(rest), base, keep, t_tr[rest])
+            loo.append(mi.rms_mm(xi, train.subset([i]), t_tr[[i]]))
+            loo0.append(rms_mm(ri.robot, train.subset([i])))
+        cs = "; ".join(f"{jn[j].removesuffix('_joint')} {v * 1e3:+.3f} +- {e * 1e3:.3f} "
+                       f"({np.abs(v * np.r_[t_tr[:, j], t_ho[:, j]]).max() * 1e3:.1f})"
+                       for j, v, e in zip(keep, c, se))
+        rows.append([f"{base} (kinecal)", res.rank, rms_mm(res.robot, train), np.sqrt(np.mean(np.square(loo0))),
+                     rms_mm(res.robot, held), "", ""])
+        rows.append([f"**{label}**: {base} + compliance", p, model.rms_mm(x, train, t_tr),
+                     np.sqrt(np.mean(np.square(loo))), model.rms_mm(x, held, t_ho),
+                     f"F = {F:.2f} on ({k}, {n_obs - p}), p = {pv:.1g}; "
+                     f"{100 * (1 - r @ r / (2 * res.cost)):.0f}% of the training RSS", cs])
+    lines = ["| TIAGo, model | params | training RMSE mm | training LOO mm | held-out RMSE mm "
+             "| F-test against the model without compliance | c in mrad/(N m) +- standard error (max abs(c tau), mrad) |",
+             "|---|---|---|---|---|---|---|"]
+    lines += [f"| {a} | {p} | {tr:.3f} | {cv:.3f} | {h:.3f} | {f} | {c} |" for a, p, tr, cv, h, f, c in rows]
+    # post-hoc controls of V1
+    res = kinecal.calibrate(robot, train, free=candidate_parameters(robot, "joint-offsets"))
+    v1 = separable(Compliant(res.robot, res.identified, arm), train, t_tr)
+
+    def control(ttr, tho, cj):
+        model = Compliant(res.robot, res.identified, cj)
+        x = model.fit(train, ttr)
+        r = model.residuals(x, train, ttr, False)[0]
+        F, pv = f_test(2 * res.cost, float(r @ r), len(cj), n_obs - len(x))
+        return len(x), model.rms_mm(x, train, ttr), model.rms_mm(x, held, tho), F, pv
+
+    m1 = Compliant(res.robot, res.identified, v1)
+    x1 = np.r_[m1.start.params[m1.columns[:res.rank]], 1e-3 * np.arange(1, len(v1) + 1)]
+    h, J1 = 1e-7, m1.residuals(x1, train, t_tr)[1]
+    Jfd = np.column_stack([m1.residuals(x1 + h * e, train, t_tr, False)[0]
+                           - m1.residuals(x1 - h * e, train, t_tr, False)[0] for e in np.eye(len(x1))]) / (2 * h)
+    notes.append(f"V1's Jacobian (c = 1, 2, ... mrad/(N m)) against central differences: largest difference "
+                 f"{np.abs(J1 - Jfd).max() / np.abs(J1).max():.1e} of its largest entry")
+    ctl = [("gravity -z (V1)", control(t_tr, t_ho, v1))]
+    for lab, g in (("placebo: gravity +x", (9.81, 0, 0)), ("placebo: gravity +y", (0, 9.81, 0))):
+        a, b = taus(train, g), taus(held, g)
+        ctl.append((lab, control(a, b, separable(Compliant(res.robot, res.identified, arm), train, a))))
+    big = [j for j in v1 if np.abs(t_tr[:, j]).max() >= BIG_TORQUE]
+    ctl.append((f"gravity -z, only the joints with torques of {BIG_TORQUE:g} N m or more "
+                f"({', '.join(jn[j].removesuffix('_joint') for j in big)})",
+                control(t_tr, t_ho, big)))
+    rng = np.random.default_rng(0)
+    perm = np.array([control(t_tr[rng.permutation(len(train))], t_ho[rng.permutation(len(held))], v1)
+                     for _ in range(N_PERMUTATIONS)])
+    lines += ["", "| post-hoc control of V1 | params | training RMSE mm | held-out RMSE mm | F-test |",
+              "|---|---|---|---|---|"]
+    lines += [f"| {lab} | {p} | {tr:.3f} | {h:.3f} | F = {F:.2f}, p = {pv:.1g} |" for lab, (p, tr, h, F, pv) in ctl]
+    lines.append(f"| placebo: tau's rows permuted, {N_PERMUTATIONS} draws (seed 0), median (5-95%) | {ctl[0][1][0]} "
+                 f"| {np.median(perm[:, 1]):.3f} ({np.percentile(perm[:, 1], 5):.3f}-{np.percentile(perm[:, 1], 95):.3f}) "
+                 f"| {np.median(perm[:, 2]):.3f} ({np.percentile(perm[:, 2], 5):.3f}-{np.percentile(perm[:, 2], 95):.3f}) "
+                 f"| p < 1% in {np.mean(perm[:, 4] < 0.01) * 100:.1f}% of draws; F at or above V1's in "
+                 f"{np.mean(perm[:, 3] >= ctl[0][1][3]) * 100:.1f}%, held-out at or below V1's in "
+                 f"{np.mean(perm[:, 2] <= ctl[0][1][2]) * 100:.1f}% |")
+    lines.append(f"\nGravity torques (training rows, N m): " + ", ".join(
+        f"{n.removesuffix('_joint')} {t_tr[:, j].min():.2f}..{t_tr[:, j].max():.2f}" for n, j in zip(TIAGO_ARM, arm))
+        + "; " + _pinocchio_check(jn, train.q, t_tr[:, arm]))
+    lines += [f"\n{n}" for n in notes]
+    lines.append(f"\n(trained on 2021-11-30, {len(train)} rows; held out 2021-11-26, {len(held)} rows; "
+                 f"LOO: each training row predicted by the fit, kinecal's and then the compliances', "
+                 f"of the other {len(train) - 1}; {time.perf_counter() - t0:.0f} s)")
+    return "\n".join(lines)
+
+
+N_PERMUTATIONS = 200
+BIG_TORQUE = 5.0  # N m: the control's joints, where a harmonic drive's deflection could be seen
+
+
+def _pinocchio_check(q_names, q, tau):
+    """The torques against Pinocchio's generalized gravity (with the sign of a torque that
+    gravity exerts), where ``pin`` is installed."""
+    try:
+        import pinocchio as pin
+    except ImportError:
+        return "not checked against Pinocchio (not installed: pip install pin)"
+    model = pin.buildModelFromUrdf(str(TIAGO_URDF))
+    data = model.createData()
+    ref = np.zeros_like(tau)
+    for m, row in enumerate(q):
+        qq = pin.neutral(model)
+        for n, v in zip(q_names, row):
+            qq[model.joints[model.getJointId(n)].idx_q] = v
+        g = pin.computeGeneralizedGravity(model, data, qq)
+        ref[m] = [-g[model.joints[model.getJointId(n)].idx_v] for n in TIAGO_ARM]
+    return (f"Pinocchio {pin.__version__} computeGeneralizedGravity (gravity {np.round(model.gravity.linear, 3).tolist()} m/s^2) "
+            f"agrees to {np.abs(ref - tau).max():.1e} N m")
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--markdown", action="store_true", help="also print the identified names")
     ap.add_argument("--variants", action="store_true",
                     help="also TIAGo's full-model variants (about a minute)")
+    ap.add_argument("--compliance", action="store_true",
+                    help="also TIAGo with joint compliance under gravity (a pre-registered experiment; about 20 s)")
     ap.add_argument("--ties", action="store_true",
                     help="also TIAGo's full-model parameter sets: kinecal's, FIGAROH's rule, the ties between them")
     args = ap.parse_args(argv)
@@ -432,6 +693,9 @@ def main(argv=None):
     if args.ties:
         print()
         print(ties())
+    if args.compliance:
+        print()
+        print(compliance())
     if args.markdown:
         for r in rows:
             print(f"\n{r['data']}, {r['model']}: {', '.join(r['identified'])}")
