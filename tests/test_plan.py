@@ -345,10 +345,16 @@ def test_cli_plan_predict_and_errors(tmp_path, capsys):
                  "--holdout", "200", "--seed", "1"]) == 0
     text = capsys.readouterr().out
     assert "predicted held-out position error at noise 0.02 mm" in text and "O1" in text
+    assert re.search(r"^no 10 poses \(of 10000 random feasible candidates and these\) predict an "
+                     r"rms below \d\.\d{4} mm", text, re.M)
     assert main(["plan", "--robot", "ur10e", "--predict", str(out), "--holdout", "200",
                  "--seed", "1", "--json"]) == 0
     pred = json.loads(capsys.readouterr().out)
     assert pred["n"] == 10 and pred["seed"] == 1 and pred["predicted_mean_mm"] > 0
+    assert 0 < pred["rms_floor_mm"] <= pred["predicted_rms_mm"]
+    assert main(["plan", "--robot", "ur10e", "--predict", str(out), "--holdout", "200",
+                 "--seed", "1", "--json", "--no-bound"]) == 0
+    assert json.loads(capsys.readouterr().out)["rms_floor_mm"] is None
     # extend the set
     more = tmp_path / "more.csv"
     assert main(["plan", "--robot", "ur10e", "--poses", "4", "--out", str(more), "--keep", str(out),
@@ -390,3 +396,13 @@ def test_in_a_tracker_cell_planning_beats_random_by_the_issue_margin():
                                sigma_p=BENCH.NOISE).mean for _ in range(30)]
     assert planned <= 0.8 * np.mean(rand) and planned <= 0.85 * np.median(rand)
     assert plan.efficiency > 0.9
+
+
+def test_predicted_floor_bounds_random_and_planned_sets(robot):
+    rng = np.random.default_rng(8)
+    Qh = kinecal.random_configurations(robot, 300, rng)
+    plan = P.plan_poses(robot, 15, rng=8, candidates=1500, n_holdout=300, criterion="I")
+    for q in [plan.q] + [kinecal.random_configurations(robot, 15, rng) for _ in range(3)]:
+        acc = P.predict_accuracy(robot, q, holdout=Qh, candidates=1500, rng=9)
+        assert acc.rms_floor <= acc.rms
+        assert acc.rms_floor > 0.8 * plan.predicted_rms  # the same bound, other candidates

@@ -93,12 +93,14 @@ def cmd_plan(args):
         seed = resolve_seed(args.seed)
         acc = predict_accuracy(robot, q, n_holdout=args.holdout, rng=seed, free=free, fix=fix,
                                sigma_p=sigma_p, sigma_r=sigma_r, orientation=args.orientation,
-                               constraints=constraints)
+                               constraints=constraints,
+                               candidates=None if args.no_bound else args.candidates)
         out = {"file": str(args.predict), "n": int(len(q)), "seed": seed,
                "n_parameters": len(acc.identified), "identified": list(acc.identified),
                "unidentifiable": acc.unidentifiable, "log_det": acc.log_det, **acc.observability,
                "predicted_mean_mm": acc.mean * 1e3, "predicted_rms_mm": acc.rms * 1e3,
-               "noise_mm": sigma_p * 1e3, "n_holdout": int(len(acc.std))}
+               "noise_mm": sigma_p * 1e3, "n_holdout": int(len(acc.std)),
+               "rms_floor_mm": None if acc.rms_floor is None else acc.rms_floor * 1e3}
         if args.json:
             print_json(out)
         else:
@@ -107,6 +109,10 @@ def cmd_plan(args):
             print(f"log det M {acc.log_det:.4f}; {_indices_line(acc.observability)}")
             print(f"predicted held-out position error at noise {sigma_p * 1e3:g} mm: mean "
                   f"{acc.mean * 1e3:.4f} mm, rms {acc.rms * 1e3:.4f} mm ({len(acc.std)} configurations)")
+            if acc.rms_floor is not None:
+                print(f"no {len(q)} poses (of {args.candidates} random feasible candidates and these) "
+                      f"predict an rms below {acc.rms_floor * 1e3:.4f} mm; `kinecal plan --poses "
+                      f"{len(q)} --criterion I` comes close to it")
         return 0
     if args.poses is None or not args.out:
         raise InputError("plan: --poses N and --out POSES.csv are required (or --predict POSES.csv)")

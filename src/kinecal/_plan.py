@@ -327,6 +327,8 @@ class Accuracy:
     log_det : float, ``log det M`` of the pose set, columns scaled by their RMS norm over
         the held-out configurations
     observability : dict O1..O5 (:func:`observability_indices`), with the same scaling
+    rms_floor : float or None, m, with ``candidates``: no set of as many poses from those
+        candidates (and these) predicts a held-out rms below it (:func:`design_bound`)
     """
 
     rms: float
@@ -336,6 +338,7 @@ class Accuracy:
     unidentifiable: dict = field(default_factory=dict)
     log_det: float = float("nan")
     observability: dict = field(default_factory=dict)
+    rms_floor: float = None
 
 
 def _accuracy(Jw_design, Jp_holdout):
@@ -352,7 +355,7 @@ def _accuracy(Jw_design, Jp_holdout):
 
 def predict_accuracy(robot, q, *, holdout=None, n_holdout=2000, rng=None, free=None, fix=(),
                      sigma_p=DEFAULT_SIGMA_P, sigma_r=DEFAULT_SIGMA_R, orientation=False,
-                     constraints=None) -> Accuracy:
+                     constraints=None, candidates=None) -> Accuracy:
     """Predicted held-out position error of a model calibrated from measurements at ``q``.
 
     The pose set identifies what :func:`kinecal.identifiability` finds among ``free`` (every
@@ -364,13 +367,16 @@ def predict_accuracy(robot, q, *, holdout=None, n_holdout=2000, rng=None, free=N
     q : array-like, shape (N, n), the pose set
     holdout : array-like, shape (H, n), optional, where to predict; by default ``n_holdout``
         random configurations within the limits that satisfy ``constraints``
-    rng : numpy Generator, int seed or None, for the held-out draw
+    rng : numpy Generator, int seed or None, for the held-out draw (and the candidates)
+    candidates : int, optional, also bound what any set of as many poses could predict: draw
+        that many feasible configurations and give the ``rms_floor``
     """
     q = np.asarray(q, dtype=float)
     constraints = constraints or Constraints()
     _check_noise(sigma_p, sigma_r, n_holdout)
+    gen = np.random.default_rng(rng)
     if holdout is None:
-        holdout, drawn = feasible_configurations(robot, n_holdout, np.random.default_rng(rng), constraints)
+        holdout, drawn = feasible_configurations(robot, n_holdout, gen, constraints)
         if not len(holdout):
             raise InputError(f"no configuration in {drawn} random draws within the joint limits "
                              "meets the constraints: nowhere to predict the error")
@@ -386,10 +392,25 @@ def predict_accuracy(robot, q, *, holdout=None, n_holdout=2000, rng=None, free=N
     rms, mean, std = _accuracy(Jw, Jh[:, :3, idx])
     Wh = weighted_jacobian(robot, holdout, ident.identified, sigma_p=sigma_p, sigma_r=sigma_r,
                            orientation=orientation, J=Jh)
-    U = (Jw / np.sqrt(np.mean(np.sum(Wh ** 2, axis=1), axis=0))).reshape(-1, len(idx))
+    scale = np.sqrt(np.mean(np.sum(Wh ** 2, axis=1), axis=0))
+    U = (Jw / scale).reshape(-1, len(idx))
     M = U.T @ U
+    floor = None
+    if candidates:
+        Qc, _ = feasible_configurations(robot, candidates, gen, constraints)
+        Uc = weighted_jacobian(robot, Qc, ident.identified, sigma_p=sigma_p, sigma_r=sigma_r,
+                               orientation=orientation) / scale
+        Js = Jh[:, :3, idx] / scale
+        H = np.einsum("hri,hrj->ij", Js, Js) / len(holdout)
+        floor = _rms_floor(np.concatenate([Uc, Jw / scale]), len(q), None, H)[1]
     return Accuracy(rms, mean, std, ident.identified, dict(ident.unidentifiable),
-                    _criterion_value(M, "D", None), observability_indices(U, len(q)))
+                    _criterion_value(M, "D", None), observability_indices(U, len(q)), floor)
+
+
+def _rms_floor(U, n, U_keep, H):
+    """The I bound over the candidate rows ``U`` for ``n`` poses, and it as an rms (m)."""
+    b = design_bound(U, n, U_keep=U_keep, criterion="I", H=H)
+    return b, math.sqrt(max(b.bound, 0.0))
 
 
 def _check_noise(sigma_p, sigma_r, n_holdout):
@@ -894,8 +915,7 @@ def plan_poses(robot, n, *, rng=None, candidates=10000, free=None, fix=(), orien
     efficiency = rms_floor = None
     if bound:  # over the candidates and the plan's own poses (refined ones are off the grid)
         Ub = np.concatenate([U, Jd[len(keep):] / scale])
-        floor = design_bound(Ub, n, U_keep=Uk, criterion="I", H=H)
-        rms_floor = math.sqrt(max(floor.bound, 0.0))
+        floor, rms_floor = _rms_floor(Ub, n, Uk, H)
         own = floor if criterion == "I" else design_bound(Ub, n, U_keep=Uk, criterion=criterion, H=H)
         efficiency = own.efficiency(_criterion_value(M, criterion, None if criterion == "A" else H),
                                     len(names))
