@@ -37,7 +37,7 @@ import numpy as np
 
 import kinecal
 from kinecal._errormodels import candidate_parameters, dh_from_chain
-from kinecal._identify import ILL_CONDITIONED, _column_equivalent, identifiability, register_frames, residuals
+from kinecal._identify import ILL_CONDITIONED, SECOND_LOOK_TOL, _column_equivalent, identifiability, register_frames, residuals
 from kinecal._kinematics import identification_jacobian
 from kinecal._model import AXES, Convention, Element, Motion
 from kinecal._transforms import matrix_from_rpy
@@ -325,7 +325,7 @@ def tie_breaks(six, candidates, train, result):
     list of tuple of (in, out) swaps, the empty one first
     """
     fitted = result.robot
-    look = identifiability(fitted, train, candidates, tol=1.0 / ILL_CONDITIONED,
+    look = identifiability(fitted, train, candidates, tol=SECOND_LOOK_TOL,
                            J=_column_equivalent(residuals(fitted, train)[1]), first=result.identified)
     incoming = [n for n in look.identified if n not in result.identified]
     J0 = _column_equivalent(residuals(six, train)[1])
@@ -521,7 +521,8 @@ class Compliant:
 def separable(model, data, tau, tol=1.0 / ILL_CONDITIONED):
     """The compliances the data can tell from the geometry: unit columns at the start model,
     the geometry first, then each joint's in chain order, kept when its component outside
-    the span of those before is at least ``tol`` (kinecal's second-look tolerance)."""
+    the span of those before is at least ``tol`` (1e-3, the pre-registered rule: kinecal's
+    second-look tolerance when the experiment was registered; 1e-2 since)."""
     x0 = np.concatenate([model.start.params[model.columns[:len(model.names)]], np.zeros(len(model.cj))])
     _, J = model.residuals(x0, data, tau)
     norm = np.linalg.norm(J, axis=0)

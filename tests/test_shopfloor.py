@@ -164,3 +164,27 @@ def test_an_off_axis_point_given_as_the_flange_centre_is_still_fully_identified(
     err = np.linalg.norm(kinecal.forward_kinematics(res.robot, qh)[:, :3, 3]
                          - kinecal.forward_kinematics(off, qh)[:, :3, 3], axis=1)
     assert err.mean() < 0.1e-3
+
+
+def test_a_point_a_millimetre_off_the_axis_does_not_open_the_second_look():
+    """The flange centre given, the real point 0.8 mm off axis 6 (where a joint error put the
+    fitted one): a5 and theta5 are then separable only barely, below the 1e-2 the second look
+    asks; at 1e-3 they would be considered, and a fit admitting them (the F-test passes now and
+    then by chance) was worse on held-out poses (docs/conventions.md)."""
+    from kinecal._identify import SECOND_LOOK_TOL, _column_equivalent, residuals
+    robot = kinecal.load_robot("ur10e")
+    T = np.eye(4)
+    T[0, 3] = 0.8e-3
+    actual = robot.with_frame("tool", T)
+    rng = np.random.default_rng(4)
+    data = kinecal.simulate_measurements(actual, kinecal.random_configurations(robot, 40, rng), rng,
+                                         noise=0.025e-3)
+    res = kinecal.calibrate(robot, data)
+    assert "a5" in res.unidentifiable and not res.notes
+    J = _column_equivalent(residuals(res.robot, data)[1])
+
+    def look(tol):
+        return set(kinecal.identifiability(res.robot, data, None, tol=tol, J=J,
+                                           first=res.identified).identified) - set(res.identified)
+    assert look(SECOND_LOOK_TOL) == set()
+    assert "a5" in look(1e-3)

@@ -28,6 +28,7 @@ DEPENDENCY_TOL = 1e-8    # relative residual of a unit column after projection: 
 ILL_CONDITIONED = 1e3    # condition number of the column-scaled Jacobian that earns a warning
 OUTLIER_SCALE_FLOOR = 1e-3  # weighted residuals below this many assumed sigmas are never outliers
 WEAK_DIRECTION = 1e2     # ... and s_max / s_i above which direction i is named as weak
+SECOND_LOOK_TOL = 1.0 / WEAK_DIRECTION  # component a held column needs at the fitted model
 
 
 # -- residuals ---------------------------------------------------------------------------------
@@ -460,9 +461,11 @@ def calibrate(robot: Robot, data, *, fix=(), free=None, method="lm", loss="linea
         # unknown reflector given as zero) while the real point is off it: then the last
         # links' parameters the nominal structure held are separable after all. Admit those
         # that are clearly separable at the fitted model (a component of at least
-        # 1/ILL_CONDITIONED outside the span of the rest), and refit from there.
+        # 1/WEAK_DIRECTION outside the span of the rest: not a direction that would be named
+        # weak; a point a millimetre off the axis, where a joint error moved the fitted one,
+        # makes a5 and theta5 only barely separable and their fit worse), and refit from there.
         fitted = result["robot"]
-        look = identifiability(fitted, data, candidates, tol=1.0 / ILL_CONDITIONED,
+        look = identifiability(fitted, data, candidates, tol=SECOND_LOOK_TOL,
                                J=_column_equivalent(residuals(fitted, data)[1]),
                                first=result["identified"])
         if set(look.identified) > set(result["identified"]):
@@ -470,7 +473,7 @@ def calibrate(robot: Robot, data, *, fix=(), free=None, method="lm", loss="linea
             try:
                 again = _solve(nominal, fitted, data, candidates, held_given, method, loss,
                                prior_sigma_length, prior_sigma_angle, max_iterations, outlier_quantile,
-                               structure=fitted, admit_tol=1.0 / ILL_CONDITIONED,
+                               structure=fitted, admit_tol=SECOND_LOOK_TOL,
                                first=result["identified"], ident=look)
                 added = [n for n in again["identified"] if n not in result["identified"]]
             except ComputationError:  # the first fit stands
@@ -502,7 +505,7 @@ def calibrate(robot: Robot, data, *, fix=(), free=None, method="lm", loss="linea
             result = _solve(nominal, start, data.subset(keep), candidates, held_given,
                             "lm" if method == "lm" else method, "linear", prior_sigma_length,
                             prior_sigma_angle, max_iterations, outlier_quantile,
-                            structure=structure, admit_tol=1.0 / ILL_CONDITIONED, first=first)
+                            structure=structure, admit_tol=SECOND_LOOK_TOL, first=first)
             result["structure"], result["notes"], result["first"] = structure, notes, first
             result["used_rows"] = keep
         if len(dropped):
