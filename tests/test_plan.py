@@ -406,3 +406,25 @@ def test_predicted_floor_bounds_random_and_planned_sets(robot):
         acc = P.predict_accuracy(robot, q, holdout=Qh, candidates=1500, rng=9)
         assert acc.rms_floor <= acc.rms
         assert acc.rms_floor > 0.8 * plan.predicted_rms  # the same bound, other candidates
+
+
+def test_simulate_measures_at_planned_poses(tmp_path, capsys):
+    plan = tmp_path / "plan.csv"
+    assert main(["plan", "--robot", "ur10e", "--poses", "10", "--out", str(plan), "--seed", "2",
+                 "--candidates", "500", "--holdout", "100", "--no-bound"]) == 0
+    data = tmp_path / "data.csv"
+    assert main(["simulate", "--robot", "ur10e", "--joints", str(plan), "--noise-mm", "0",
+                 "--seed", "3", "--out", str(data)]) == 0
+    assert "wrote 10 simulated measurements" in capsys.readouterr().out
+    robot = kinecal.load_robot("ur10e")
+    meas = kinecal.read_measurements(data, robot)
+    np.testing.assert_allclose(meas.q, P.read_joints(plan, robot), rtol=0, atol=1e-15)
+    np.testing.assert_allclose(meas.position, kinecal.forward_kinematics(robot, meas.q)[:, :3, 3], atol=1e-12)
+    meta = json.loads((tmp_path / "data.csv.json").read_text())
+    assert meta["poses"] == 10 and meta["joints"] == str(plan)
+    # one of --poses / --joints, and a bad joint file: exit 2, nothing written
+    out2 = tmp_path / "none.csv"
+    assert main(["simulate", "--robot", "ur10e", "--out", str(out2)]) == 2
+    (tmp_path / "bad.csv").write_text("q1,q2\n1,2\n")
+    assert main(["simulate", "--robot", "ur10e", "--joints", str(tmp_path / "bad.csv"), "--out", str(out2)]) == 2
+    assert not out2.exists()

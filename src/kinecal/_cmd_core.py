@@ -460,14 +460,14 @@ def cmd_simulate(args):
     from ._robotfile import dict_from_robot, dumps_robot
     from ._simulate import random_configurations, random_robot, simulate_measurements
 
-    if args.poses < 1:
+    if args.poses is not None and args.poses < 1:
         raise InputError(f"--poses {args.poses}: must be at least 1")
     for v, flag in ((args.noise_mm, "--noise-mm"), (args.noise_deg, "--noise-deg"), (args.outlier_mm, "--outlier-mm"),
                     (args.perturb_mm, "--perturb-mm"), (args.perturb_deg, "--perturb-deg")):
         if v is not None and not (math.isfinite(v) and v >= 0):
             raise InputError(f"{flag} {v}: must be zero or positive")
     meta_path = str(args.out) + ".json"
-    inputs = (args.robot, args.actual)
+    inputs = (args.robot, args.actual, args.joints)
     for path in (args.out, meta_path, args.save_actual):
         if path:
             check_output(path, inputs)
@@ -487,18 +487,24 @@ def cmd_simulate(args):
         perturbation = {"length_sigma_mm": args.perturb_mm, "angle_sigma_deg": deg}
     else:
         actual, perturbation = robot, None
-    q = random_configurations(robot, args.poses, rng)
-    if not 0 <= args.outliers <= args.poses:
-        raise InputError(f"--outliers {args.outliers}: must be between 0 and --poses ({args.poses})")
+    if args.joints:
+        from ._data import read_joint_table
+        q = read_joint_table(args.joints, robot, joint_unit=args.joint_unit)[0]
+    else:
+        q = random_configurations(robot, args.poses, rng)
+    n_poses = len(q)
+    if not 0 <= args.outliers <= n_poses:
+        raise InputError(f"--outliers {args.outliers}: must be between 0 and the number of poses ({n_poses})")
     data = simulate_measurements(actual, q, rng, noise=args.noise_mm * 1e-3,
                                  angle_noise=math.radians(args.noise_deg), orientation=args.orientation,
                                  outliers=args.outliers, outlier_size=args.outlier_mm * 1e-3,
                                  source=str(args.out))
-    meta = {"seed": seed, "poses": args.poses, "noise_mm": args.noise_mm,
+    meta = {"seed": seed, "poses": n_poses, "joints": args.joints, "noise_mm": args.noise_mm,
             "noise_deg": args.noise_deg if args.orientation else None, "orientation": args.orientation,
             "perturbation": perturbation, "units": "m, rad",
             "outliers": [int(i) for i in data.meta["outliers"]], "outlier_mm": args.outlier_mm if args.outliers else None,
-            "provenance": provenance(args, [("robot", args.robot), ("actual", args.actual)], seed=seed),
+            "provenance": provenance(args, [("robot", args.robot), ("actual", args.actual), ("joints", args.joints)],
+                                     seed=seed),
             "actual_robot": dict_from_robot(actual)}
     texts = {meta_path: dumps_json(meta)}  # every file's text first: a failure writes nothing
     if args.save_actual:
@@ -506,7 +512,7 @@ def cmd_simulate(args):
     write_measurements(args.out, data)
     for path, text in texts.items():
         write_atomic(path, text)
-    print(f"wrote {args.poses} simulated measurements of {actual.name if args.actual else robot.name}"
+    print(f"wrote {n_poses} simulated measurements of {actual.name if args.actual else robot.name}"
           f"{' (perturbed)' if perturbation else ''} to {args.out} (seed {seed}, noise {args.noise_mm} mm"
           f"{f', {args.noise_deg} deg' if args.orientation else ''}); how: {meta_path}"
           + (f"; actual robot: {args.save_actual}" if args.save_actual else ""))
@@ -682,7 +688,13 @@ def register(sub):
     p.add_argument("--perturb-deg", type=float, metavar="Y",
                    help="with --perturb-mm: sigma of the joint angle errors in deg "
                         "(default: X mm at 1 m, i.e. X/1000 rad)")
-    p.add_argument("--poses", type=int, required=True, metavar="N", help="number of measurements")
+    where = p.add_mutually_exclusive_group(required=True)
+    where.add_argument("--poses", type=int, metavar="N", help="number of measurements, at random poses")
+    where.add_argument("--joints", metavar="POSES.csv",
+                       help="measure at these configurations instead (the joint columns of any CSV, "
+                            "e.g. a `kinecal plan` output; SI, or --joint-unit)")
+    p.add_argument("--joint-unit", choices=("rad", "deg"), default="rad",
+                   help="unit of revolute joints in --joints without a unit in the header (default rad)")
     p.add_argument("--out", required=True, metavar="DATA.csv", help="measurement CSV to write")
     p.add_argument("--noise-mm", type=float, default=0.02, metavar="MM",
                    help="position noise sigma per axis in mm (default 0.02)")
