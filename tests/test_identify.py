@@ -214,3 +214,29 @@ def test_a_dependency_of_several_columns_together_is_held():
     assert list(together) == ["theta3"] and "theta2" in together["theta3"]
     assert ident.condition_number <= 1e8
     assert err < 1e-8
+
+
+def test_a_together_dependency_dominated_by_one_column_still_names_its_partners():
+    # 20 nearly parallel unit columns and a 21st close to minus their mean: each is more than
+    # 1e-8 from the span of those before it, the set's condition number is above 1e8, and the
+    # weakest direction is the 21st column with components of 1/20 on each of the others,
+    # all below a tenth of its own; the held column must still name whom it depends on
+    robot = kinecal.load_robot("ur10e")
+    names = list(robot.param_names)
+    sel = kinecal._identify.preference_order(robot, names)[:21]
+    J = np.zeros((60, len(names)))
+    cols = []
+    for j in range(20):
+        c = np.zeros(60)
+        c[0], c[j + 1] = 1.0, 1e-3
+        cols.append(c / np.linalg.norm(c))
+    last = -sum(cols) / np.linalg.norm(sum(cols))
+    last[50] = 3e-8
+    for n, c in zip(sel, cols + [last]):
+        J[:, names.index(n)] = c
+    ident = kinecal.identifiability(robot, None, sel, J=J)
+    together = {k: v for k, v in ident.unidentifiable.items() if "together" in v}
+    assert list(together) == [sel[20]]
+    partners = together[sel[20]].split("indistinguishable from ")[1].split(" together")[0].split(", ")
+    assert len(partners) == 4 and set(partners) <= set(sel[:20])
+    assert ident.identified == tuple(sel[:20]) and ident.condition_number <= 1e8

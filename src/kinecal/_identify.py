@@ -214,7 +214,10 @@ def identifiability(robot: Robot, data, free=None, *, J=None, tol=DEPENDENCY_TOL
         v = np.abs(Vt[-1])
         part = [i for i in range(len(chosen)) if v[i] > 0.1 * v.max()]
         drop = part[-1]
-        others = sorted((i for i in part if i != drop), key=lambda i: -v[i])
+        # its partners: the others of the direction, by weight (the largest ones where it
+        # stands nearly alone above a tenth of the largest component)
+        ranked = sorted((i for i in range(len(chosen)) if i != drop), key=lambda i: -v[i])
+        others = [i for i in ranked if i in part] or ranked
         held[chosen[drop]] = ("indistinguishable from " + ", ".join(chosen[i] for i in others[:4])
                               + f" together (condition number {cond:.2g})")
         del chosen[drop]
