@@ -294,6 +294,7 @@ def test_benchmark_planned_versus_random_and_predicted_versus_observed():
 
 
 # -- files and the command line ---------------------------------------------------------------
+@pytest.mark.filterwarnings("ignore::kinecal._validate.KinecalWarning")  # beyond the limits: warned, read
 @settings(max_examples=25, deadline=None)
 @given(st.lists(st.lists(st.floats(-10, 10, allow_nan=False), min_size=6, max_size=6), min_size=1, max_size=8))
 def test_joint_file_round_trip(tmp_path_factory, rows):
@@ -428,3 +429,52 @@ def test_simulate_measures_at_planned_poses(tmp_path, capsys):
     (tmp_path / "bad.csv").write_text("q1,q2\n1,2\n")
     assert main(["simulate", "--robot", "ur10e", "--joints", str(tmp_path / "bad.csv"), "--out", str(out2)]) == 2
     assert not out2.exists()
+
+
+def test_predict_floor_counts_the_candidates_it_had(robot, capsys, tmp_path):
+    # constraints that no random configuration meets: the floor is over the file's own poses,
+    # and the message says so instead of claiming the candidates asked for
+    q = kinecal.random_configurations(robot, 12, np.random.default_rng(4))
+    none = P.Constraints(box=(5.0, 6.0, 5.0, 6.0, 5.0, 6.0))
+    acc = P.predict_accuracy(robot, q, holdout=q, candidates=300, rng=1, constraints=none)
+    assert acc.n_candidates == 0 and 0 < acc.rms_floor <= acc.rms
+    some = P.predict_accuracy(robot, q, n_holdout=100, candidates=300, rng=1)
+    assert some.n_candidates == 300 and some.rms_floor <= some.rms
+    for bad in (-1, 2.5):
+        with pytest.raises(kinecal.InputError, match="candidates"):
+            P.predict_accuracy(robot, q, n_holdout=100, candidates=bad, rng=1)
+    f = tmp_path / "q.csv"
+    P.write_joints(f, robot, q)
+    assert main(["plan", "--robot", "ur10e", "--predict", str(f), "--holdout", "100",
+                 "--candidates", "-5", "--seed", "1"]) == 2
+    assert "candidates" in capsys.readouterr().err
+    assert main(["plan", "--robot", "ur10e", "--predict", str(f), "--holdout", "100",
+                 "--candidates", "300", "--seed", "1", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["n_candidates"] == 300
+
+
+def test_simulate_and_predict_warn_on_a_joint_file_in_degrees(tmp_path, capsys):
+    robot = kinecal.load_robot("ur10e")
+    q = kinecal.random_configurations(robot, 8, np.random.default_rng(5))
+    deg = tmp_path / "deg.csv"
+    deg.write_text("q1,q2,q3,q4,q5,q6\n" + "".join(",".join(repr(float(v)) for v in np.degrees(row)) + "\n" for row in q))
+    out = tmp_path / "data.csv"
+    args = ["simulate", "--robot", "ur10e", "--joints", str(deg), "--noise-mm", "0", "--seed", "1",
+            "--out", str(out)]
+    assert main(args) == 0
+    err = capsys.readouterr().err
+    assert re.search(r"warning: .*deg\.csv: line \d+: joint q\d = .* rad: degrees read as radians\? "
+                     r"use --joint-unit deg", err)
+    # with the unit given: no warning, and the same configurations as the file in radians
+    assert main(args + ["--joint-unit", "deg"]) == 0
+    assert "warning" not in capsys.readouterr().err
+    np.testing.assert_allclose(kinecal.read_measurements(out, robot).q, q, atol=1e-12)
+    # --outliers with --joints: counted against the file's poses
+    assert main(args + ["--joint-unit", "deg", "--outliers", "9"]) == 2
+    assert "number of poses (8)" in capsys.readouterr().err
+    assert main(args + ["--joint-unit", "deg", "--outliers", "2", "--outlier-mm", "5"]) == 0
+    capsys.readouterr()
+    meta = json.loads((tmp_path / "data.csv.json").read_text())
+    assert len(meta["outliers"]) == 2 and meta["poses"] == 8
+    with pytest.warns(kinecal._validate.KinecalWarning, match="degrees read as radians"):
+        P.read_joints(deg, robot)

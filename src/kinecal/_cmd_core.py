@@ -488,8 +488,8 @@ def cmd_simulate(args):
     else:
         actual, perturbation = robot, None
     if args.joints:
-        from ._data import read_joint_table
-        q = read_joint_table(args.joints, robot, joint_unit=args.joint_unit)[0]
+        from ._plan import read_joints  # warns on joints outside the limits, degrees as radians
+        q = read_joints(args.joints, robot, joint_unit=args.joint_unit)
     else:
         q = random_configurations(robot, args.poses, rng)
     n_poses = len(q)
@@ -676,7 +676,8 @@ def register(sub):
     p.set_defaults(func=cmd_evaluate)
 
     p = sub.add_parser("simulate", help="write simulated measurements of a robot",
-                       description="Random poses within the joint limits of ROBOT, measured on an "
+                       description="Random poses within the joint limits of ROBOT (or the poses "
+                                   "of --joints POSES.csv), measured on an "
                                    "actual robot (--actual, or ROBOT perturbed by --perturb-mm, or "
                                    "ROBOT itself) with Gaussian noise. Writes the CSV (SI units) and "
                                    "OUT.json with the seed and the actual robot.")

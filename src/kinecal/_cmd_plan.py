@@ -100,7 +100,8 @@ def cmd_plan(args):
                "unidentifiable": acc.unidentifiable, "log_det": acc.log_det, **acc.observability,
                "predicted_mean_mm": acc.mean * 1e3, "predicted_rms_mm": acc.rms * 1e3,
                "noise_mm": sigma_p * 1e3, "n_holdout": int(len(acc.std)),
-               "rms_floor_mm": None if acc.rms_floor is None else acc.rms_floor * 1e3}
+               "rms_floor_mm": None if acc.rms_floor is None else acc.rms_floor * 1e3,
+               "n_candidates": acc.n_candidates}
         if args.json:
             print_json(out)
         else:
@@ -110,7 +111,7 @@ def cmd_plan(args):
             print(f"predicted held-out position error at noise {sigma_p * 1e3:g} mm: mean "
                   f"{acc.mean * 1e3:.4f} mm, rms {acc.rms * 1e3:.4f} mm ({len(acc.std)} configurations)")
             if acc.rms_floor is not None:
-                print(f"no {len(q)} poses (of {args.candidates} random feasible candidates and these) "
+                print(f"no {len(q)} poses (of {acc.n_candidates} random feasible candidates and these) "
                       f"predict an rms below {acc.rms_floor * 1e3:.4f} mm; `kinecal plan --poses "
                       f"{len(q)} --criterion I` comes close to it")
         return 0

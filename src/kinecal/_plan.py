@@ -329,6 +329,8 @@ class Accuracy:
     observability : dict O1..O5 (:func:`observability_indices`), with the same scaling
     rms_floor : float or None, m, with ``candidates``: no set of as many poses from those
         candidates (and these) predicts a held-out rms below it (:func:`design_bound`)
+    n_candidates : int, the feasible candidates the floor is over (fewer than asked where
+        the constraints leave fewer in the draws)
     """
 
     rms: float
@@ -339,6 +341,7 @@ class Accuracy:
     log_det: float = float("nan")
     observability: dict = field(default_factory=dict)
     rms_floor: float = None
+    n_candidates: int = 0
 
 
 def _accuracy(Jw_design, Jp_holdout):
@@ -374,6 +377,8 @@ def predict_accuracy(robot, q, *, holdout=None, n_holdout=2000, rng=None, free=N
     q = np.asarray(q, dtype=float)
     constraints = constraints or Constraints()
     _check_noise(sigma_p, sigma_r, n_holdout)
+    if candidates is not None and not (isinstance(candidates, (int, np.integer)) and candidates >= 0):
+        raise InputError(f"candidates: expected a whole number, zero or more, got {candidates!r}")
     gen = np.random.default_rng(rng)
     if holdout is None:
         holdout, drawn = feasible_configurations(robot, n_holdout, gen, constraints)
@@ -395,7 +400,7 @@ def predict_accuracy(robot, q, *, holdout=None, n_holdout=2000, rng=None, free=N
     scale = np.sqrt(np.mean(np.sum(Wh ** 2, axis=1), axis=0))
     U = (Jw / scale).reshape(-1, len(idx))
     M = U.T @ U
-    floor = None
+    floor, Qc = None, ()
     if candidates:
         Qc, _ = feasible_configurations(robot, candidates, gen, constraints)
         Uc = weighted_jacobian(robot, Qc, ident.identified, sigma_p=sigma_p, sigma_r=sigma_r,
@@ -404,7 +409,7 @@ def predict_accuracy(robot, q, *, holdout=None, n_holdout=2000, rng=None, free=N
         H = np.einsum("hri,hrj->ij", Js, Js) / len(holdout)
         floor = _rms_floor(np.concatenate([Uc, Jw / scale]), len(q), None, H)[1]
     return Accuracy(rms, mean, std, ident.identified, dict(ident.unidentifiable),
-                    _criterion_value(M, "D", None), observability_indices(U, len(q)), floor)
+                    _criterion_value(M, "D", None), observability_indices(U, len(q)), floor, len(Qc))
 
 
 def _rms_floor(U, n, U_keep, H):
@@ -934,14 +939,20 @@ def plan_poses(robot, n, *, rng=None, candidates=10000, free=None, fix=(), orien
 def read_joints(path, robot, *, joint_unit="rad") -> np.ndarray:
     """Joint configurations from a CSV file with the robot's joint columns (``q1..qn``);
     other columns (a measurement file's ``x, y, z``) are ignored. Validated where every CSV
-    is (:func:`kinecal._data.read_joint_table`, docs/reliability.md).
+    is (:func:`kinecal._data.read_joint_table`, docs/reliability.md); joints outside the
+    limits, or in a unit that looks wrong (degrees read as radians), give a
+    :class:`~kinecal._validate.KinecalWarning`, as in a measurement file.
 
     Returns
     -------
     q : array, shape (M, n), SI units
     """
     from ._data import read_joint_table
-    return read_joint_table(path, robot, joint_unit=joint_unit)[0]
+    from ._validate import joint_warnings, warn
+    q, lines = read_joint_table(path, robot, joint_unit=joint_unit)
+    for w in joint_warnings(path, robot, q, lines, joint_unit=joint_unit):
+        warn(w)
+    return q
 
 
 def write_joints(path, robot, q) -> None:

@@ -129,19 +129,9 @@ def column_numbers(cells, path, column, lines) -> np.ndarray:
 
 
 # -- measurements ------------------------------------------------------------------------------
-def measurement_warnings(path, robot, q, position, lines, *, length_unit="m", joint_unit="rad"):
-    """Warnings on values that are possible but doubtful.
-
-    Parameters
-    ----------
-    q : array, shape (M, n), joint values (SI)
-    position : array, shape (M, 3), measured points (m)
-    lines : array, shape (M,), the file line of each row
-
-    Returns
-    -------
-    list of str
-    """
+def joint_warnings(path, robot, q, lines, *, joint_unit="rad"):
+    """Warnings on joint values (SI, shape (M, n), file lines ``lines``): outside the limits,
+    or so large that the unit looks wrong (degrees read as radians)."""
     import numpy as np
     from ._model import JointType
     out = []
@@ -164,6 +154,25 @@ def measurement_warnings(path, robot, q, position, lines, *, length_unit="m", jo
             i = outside[0]
             out.append(f"{path}: line {lines[i]}: joint {name} = {qj[i]:.6g} {unit} is outside its "
                        f"limits [{lo:.6g}, {hi:.6g}]" + (f" ({len(outside)} rows in all)" if len(outside) > 1 else ""))
+    return out
+
+
+def measurement_warnings(path, robot, q, position, lines, *, length_unit="m", joint_unit="rad"):
+    """Warnings on values that are possible but doubtful.
+
+    Parameters
+    ----------
+    q : array, shape (M, n), joint values (SI)
+    position : array, shape (M, 3), measured points (m)
+    lines : array, shape (M,), the file line of each row
+
+    Returns
+    -------
+    list of str
+    """
+    import numpy as np
+    out = joint_warnings(path, robot, q, lines, joint_unit=joint_unit)
+    lines = np.asarray(lines)
     norm = np.linalg.norm(position, axis=1)
     k = int(np.argmax(norm))
     if norm[k] > MAX_POSITION_M:
