@@ -156,6 +156,13 @@ def test_read_targets(tmp_path):
     g.write_text("x,y,z,rx\n1,2,3,4\n")
     with pytest.raises(kinecal.InputError, match="orientation needs rx, ry and rz"):
         read_targets(g, robot, cartesian=True)
+    # a missing position column says what Cartesian targets need; a twice-given one says only that
+    g.write_text("x,y\n1,2\n")
+    with pytest.raises(kinecal.InputError, match=r"line 1: missing column 'z'; Cartesian targets need columns x, y, z$"):
+        read_targets(g, robot, cartesian=True)
+    g.write_text("x,y,z,X\n1,2,3,4\n")
+    with pytest.raises(kinecal.InputError, match=r"line 1: columns 1, 4 \('x', 'X'\) all give 'x'$"):
+        read_targets(g, robot, cartesian=True)
 
 
 # -- the command --------------------------------------------------------------------------------

@@ -243,10 +243,12 @@ def read_targets(path, robot, *, cartesian=False, joint_unit="rad", length_unit=
     t.rotation_unit = angle_unit
     jcols = [t.col(jn, required=False) for jn in robot.joint_names]
     have_q = all(c is not None for c in jcols)
-    try:
-        pcols = [t.col(k) for k in ("x", "y", "z")]
-    except InputError as exc:
-        raise InputError(f"{exc}; Cartesian targets need columns x, y, z") from None
+    pcols = [t.col(k, required=False) for k in ("x", "y", "z")]  # a column given twice raises
+    if None in pcols:
+        try:
+            t.col("xyz"[pcols.index(None)])
+        except InputError as exc:  # the table's message (a near name suggested), and what is needed
+            raise InputError(f"{exc}; Cartesian targets need columns x, y, z") from None
     rcols = [t.col(k, required=False) for k in ("rx", "ry", "rz")]
     if any(c is not None for c in rcols) and any(c is None for c in rcols):
         missing = [k for k, c in zip(("rx", "ry", "rz"), rcols) if c is None]
