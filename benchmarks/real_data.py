@@ -677,9 +677,9 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--markdown", action="store_true", help="also print the identified names")
     ap.add_argument("--variants", action="store_true",
-                    help="also TIAGo's full-model variants (about a minute)")
+                    help="also TIAGo's full-model variants (about 12 s)")
     ap.add_argument("--compliance", action="store_true",
-                    help="also TIAGo with joint compliance under gravity (a pre-registered experiment; about 20 s)")
+                    help="also TIAGo with joint compliance under gravity (a pre-registered experiment; about 13 s)")
     ap.add_argument("--ties", action="store_true",
                     help="also TIAGo's full-model parameter sets: kinecal's, FIGAROH's rule, the ties between them")
     args = ap.parse_args(argv)

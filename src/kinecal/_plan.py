@@ -599,7 +599,7 @@ class DesignBound:
     criterion : str, "D", "A" or "I"
     bound : float, for D an upper bound on ``log det M``, for A and I a lower bound on
         ``trace M^-1`` / ``trace M^-1 H``, over every set of ``n`` candidate poses (with the
-        kept ones); certified by convexity at any iteration, not only at convergence
+        kept ones); certified by convexity at any iteration (the tightest seen is kept)
     approximate : float, the criterion of the approximate optimal design found (weights)
     weights : array, shape (N,), that design's weights on the candidates (sum ``n``)
     iterations : int
@@ -652,6 +652,7 @@ def design_bound(U, n, *, U_keep=None, criterion="D", H=None, rtol=5e-3, max_ite
     # iteration (measured; for 3 rows the two are alike), kept while under 128 MiB
     G = np.einsum("nri,nrj->nij", U, U).reshape(N, p * p) if r > 3 and N * p * p <= 2 ** 24 else None
     w = np.full(N, n / N)
+    best = None  # the tightest bound seen: every iteration's is valid
     for it in range(1, max_iter + 1):
         if G is None:
             M = M0 + (flat * np.repeat(w, r)[:, None]).T @ flat
@@ -666,18 +667,20 @@ def design_bound(U, n, *, U_keep=None, criterion="D", H=None, rtol=5e-3, max_ite
         if criterion == "D":
             value = float(np.linalg.slogdet(M)[1])
             bound = value + n * d.max() - w @ d
-            gap = (bound - value) / p
+            best = bound if best is None else min(best, bound)
+            gap = (best - value) / p
             step = d
         else:
             value = float(np.trace(A @ Hc))
             bound = value + w @ d - n * d.max()
-            gap = (value - bound) / value
+            best = bound if best is None else max(best, bound)
+            gap = (value - best) / value
             step = np.sqrt(d)
         if gap <= rtol or it == max_iter:
             break
         w = w * step
         w *= n / w.sum()
-    return DesignBound(criterion=criterion, bound=float(bound), approximate=value, weights=w,
+    return DesignBound(criterion=criterion, bound=float(best), approximate=value, weights=w,
                        iterations=it)
 
 
