@@ -354,14 +354,18 @@ def _cell(text):
     return text.replace("|", "\\|").replace("\n", " ")
 
 
+def row(i, case: Case, got: dict) -> str:
+    """Case ``i``'s row of the table: what was run and what kinecal answered."""
+    msg = "<br>".join(_cell(ln) for ln in got["stderr"][-3:]) or "(nothing)"
+    cmd = "kinecal " + " ".join(case.argv)
+    return (f"| {i} | {case.group}: {_cell(case.what)} | `{_cell(cmd)}` | {got['status']} | {msg} | "
+            f"{'unchanged' if got['inputs_unchanged'] else '**changed**'} | {got['out'] or '-'} |")
+
+
 def table(results) -> str:
     rows = ["| # | input or fault | command | exit | kinecal answers (stderr) | inputs | earlier out.yaml |",
             "|---|---|---|---|---|---|---|"]
-    for i, (case, got) in enumerate(results, start=1):
-        msg = "<br>".join(_cell(ln) for ln in got["stderr"][-3:]) or "(nothing)"
-        cmd = "kinecal " + " ".join(case.argv)
-        rows.append(f"| {i} | {case.group}: {_cell(case.what)} | `{_cell(cmd)}` | {got['status']} | {msg} | "
-                    f"{'unchanged' if got['inputs_unchanged'] else '**changed**'} | {got['out'] or '-'} |")
+    rows += [row(i, case, got) for i, (case, got) in enumerate(results, start=1)]
     return "\n".join(rows)
 
 

@@ -27,9 +27,19 @@ TABLE = load()
 CASES = TABLE.cases()
 
 
-@pytest.mark.parametrize("case", CASES, ids=[f"{c.group}: {c.what}" for c in CASES])
-def test_every_documented_case_answers_as_promised(case):
-    """Exit status, one `error:` line, inputs unchanged, an earlier output kept, no temp files."""
+def _doc_rows():
+    doc = (ROOT / "docs" / "reliability.md").read_text()
+    table = doc[doc.index(TABLE.BEGIN) + len(TABLE.BEGIN):doc.index(TABLE.END)]
+    return [ln for ln in table.strip().splitlines()[2:]]
+
+
+DOC_ROWS = _doc_rows()
+
+
+@pytest.mark.parametrize("i,case", list(enumerate(CASES, start=1)), ids=[f"{c.group}: {c.what}" for c in CASES])
+def test_every_documented_case_answers_as_promised(i, case):
+    """Exit status, one `error:` line, inputs unchanged, an earlier output kept, no temp files;
+    and the docs' row says what kinecal answers now (scripts/reliability_table.py --write)."""
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         got = TABLE.run_case(case)
@@ -37,14 +47,12 @@ def test_every_documented_case_answers_as_promised(case):
     if got["status"] == 2:
         assert len(got["stderr"]) >= 1 and got["stderr"][-1].startswith("error: ")
         assert "Traceback" not in "\n".join(got["stderr"])
+    assert DOC_ROWS[i - 1] == TABLE.row(i, case, got)
 
 
 def test_the_docs_table_is_the_scripts_output():
-    doc = (ROOT / "docs" / "reliability.md").read_text()
-    table = doc[doc.index(TABLE.BEGIN) + len(TABLE.BEGIN):doc.index(TABLE.END)]
-    rows = [ln for ln in table.strip().splitlines()[2:]]
-    assert len(rows) == len(CASES)
-    for row, case in zip(rows, CASES):
+    assert len(DOC_ROWS) == len(CASES)
+    for row, case in zip(DOC_ROWS, CASES):
         assert f"{case.group}: {case.what}".replace("|", "\\|") in row
         assert f"| {case.expect} |" in row
 
