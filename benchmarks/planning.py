@@ -142,8 +142,9 @@ def run(seeds, **kwargs):
 def sizes_table(sizes, *, seed=0, draws=50, candidates=10000, holdout=2000, criterion="D",
                 constrained=False, smr=None):
     """Predicted held-out errors (m) of planned and random sets of each size, and the floor:
-    the rms that no set of that many candidate poses can go below (``plan.rms_floor``,
-    :func:`kinecal._plan.design_bound`, on the planner's own held-out configurations)."""
+    the rms that no set of that many poses of ``candidates`` fresh feasible configurations (and
+    the plan's) is predicted to go below (:func:`kinecal._plan.design_bound`), on the same
+    held-out configurations as the random sets; the plan's efficiency for its criterion."""
     rng = np.random.default_rng(seed)
     nominal = nominal_robot()
     cons = cell_constraints(constrained, smr)
@@ -152,13 +153,14 @@ def sizes_table(sizes, *, seed=0, draws=50, candidates=10000, holdout=2000, crit
     for n in sizes:
         plan = plan_poses(nominal, n, rng=seed, candidates=candidates, sigma_p=NOISE,
                           criterion=criterion, constraints=cons)
-        planned = predict_accuracy(nominal, plan.q, holdout=Qh, sigma_p=NOISE)
+        planned = predict_accuracy(nominal, plan.q, holdout=Qh, sigma_p=NOISE, constraints=cons,
+                                   candidates=candidates, rng=seed + 1)
         rand = [predict_accuracy(nominal, feasible_configurations(nominal, n, rng, cons)[0],
                                  holdout=Qh, sigma_p=NOISE) for _ in range(draws)]
         rows.append({"poses": n, "planned_pred_mm": planned.mean * 1e3,
                      "random_pred_mm": float(np.mean([a.mean for a in rand])) * 1e3,
                      "random_pred_median_mm": float(np.median([a.mean for a in rand])) * 1e3,
-                     "planned_rms_mm": planned.rms * 1e3, "floor_rms_mm": plan.rms_floor * 1e3,
+                     "planned_rms_mm": planned.rms * 1e3, "floor_rms_mm": planned.rms_floor * 1e3,
                      "random_rms_mm": float(np.mean([a.rms for a in rand])) * 1e3,
                      "efficiency": plan.efficiency})
     return rows
