@@ -398,7 +398,8 @@ def predict_accuracy(robot, q, *, holdout=None, n_holdout=2000, rng=None, free=N
     Wh = weighted_jacobian(robot, holdout, ident.identified, sigma_p=sigma_p, sigma_r=sigma_r,
                            orientation=orientation, J=Jh)
     scale = np.sqrt(np.mean(np.sum(Wh ** 2, axis=1), axis=0))
-    U = (Jw / scale).reshape(-1, len(idx))
+    Ws = Jw / scale
+    U = Ws.reshape(-1, len(idx))
     M = U.T @ U
     floor, Qc = None, ()
     if candidates:
@@ -407,7 +408,7 @@ def predict_accuracy(robot, q, *, holdout=None, n_holdout=2000, rng=None, free=N
                                orientation=orientation) / scale
         Js = Jh[:, :3, idx] / scale
         H = np.einsum("hri,hrj->ij", Js, Js) / len(holdout)
-        floor = _rms_floor(np.concatenate([Uc, Jw / scale]), len(q), None, H)[1]
+        floor = _rms_floor(np.concatenate([Uc, Ws]), len(q), None, H)[1]
     return Accuracy(rms, mean, std, ident.identified, dict(ident.unidentifiable),
                     _criterion_value(M, "D", None), observability_indices(U, len(q)), floor, len(Qc))
 
@@ -760,8 +761,8 @@ class PlanResult:
     sigma_p, sigma_r : float; orientation : bool
     efficiency : float or None, a certified lower bound on the plan's efficiency for its
         criterion against any set of as many poses from the candidates and the planned poses
-        (1: none is better;
-        :meth:`DesignBound.efficiency`); None when not computed (``bound=False``)
+        (1: none is better; :meth:`DesignBound.efficiency`); None when not computed
+        (``bound=False``)
     rms_floor : float or None, m, no such set predicts a held-out rms below this
     elapsed_s : float
     """
@@ -920,15 +921,14 @@ def plan_poses(robot, n, *, rng=None, candidates=10000, free=None, fix=(), orien
     Ustack = (Jd / scale).reshape(-1, len(names))
     M = Ustack.T @ Ustack
     rms, mean, _ = _accuracy(Jd, Jh)
+    value = _criterion_value(M, criterion, None if criterion == "A" else H)
     efficiency = rms_floor = None
     if bound:  # over the candidates and the plan's own poses (refined ones are off the grid)
         Ub = np.concatenate([U, Jd[len(keep):] / scale])
         floor, rms_floor = _rms_floor(Ub, n, Uk, H)
         own = floor if criterion == "I" else design_bound(Ub, n, U_keep=Uk, criterion=criterion, H=H)
-        efficiency = own.efficiency(_criterion_value(M, criterion, None if criterion == "A" else H),
-                                    len(names))
-    return PlanResult(q=q, kept=keep, criterion=criterion,
-                      value=_criterion_value(M, criterion, None if criterion == "A" else H),
+        efficiency = own.efficiency(value, len(names))
+    return PlanResult(q=q, kept=keep, criterion=criterion, value=value,
                       log_det=_criterion_value(M, "D", None),
                       observability=observability_indices(Ustack, len(Jd)),
                       predicted_rms=rms, predicted_mean=mean, identified=tuple(names),
