@@ -15,6 +15,7 @@ sequence; forward kinematics and the identification Jacobian are written once fo
 
 from __future__ import annotations
 
+import collections
 import dataclasses
 import enum
 import fnmatch
@@ -109,11 +110,19 @@ class Robot:
     parallel: tuple = ()
     meta: dict = field(default_factory=dict)
     _compiled: object = field(default=None, repr=False, compare=False)
+    # name -> element index, the names and the angle mask, built in __post_init__ from the
+    # elements (whatever is passed): a lookup per parameter stays O(1), where a search of the
+    # names made showing a 5000-joint URDF (45,000 parameters) quadratic
+    _index: dict = field(default=None, repr=False, compare=False)
+    _names: tuple = field(default=None, repr=False, compare=False)
+    _angles: np.ndarray = field(default=None, repr=False, compare=False)
 
     def __post_init__(self):
-        names = [e.name for e in self.elements]
-        if len(set(names)) != len(names):
-            dup = sorted({n for n in names if names.count(n) > 1})
+        names = tuple(e.name for e in self.elements)
+        index = {n: i for i, n in enumerate(names)}
+        if len(index) != len(names):
+            counts = collections.Counter(names)
+            dup = sorted(n for n, c in counts.items() if c > 1)
             raise InputError(f"robot {self.name!r}: duplicated parameter names {dup}")
         n = len(self.joint_names)
         driven = [e.joint for e in self.elements if e.joint >= 0]
@@ -126,6 +135,11 @@ class Robot:
         if not all(np.isfinite(e.value) for e in self.elements):
             bad = [e.name for e in self.elements if not np.isfinite(e.value)]
             raise InputError(f"robot {self.name!r}: parameter {bad[0]} is not finite")
+        angles = np.array([e.motion is Motion.ROTATION for e in self.elements], dtype=bool)
+        angles.setflags(write=False)
+        object.__setattr__(self, "_index", index)
+        object.__setattr__(self, "_names", names)
+        object.__setattr__(self, "_angles", angles)
         from ._kinematics import compile_chain  # local: the chain compiles once, here
         object.__setattr__(self, "_compiled", compile_chain(self))
 
@@ -136,7 +150,7 @@ class Robot:
 
     @property
     def param_names(self) -> tuple:
-        return tuple(e.name for e in self.elements)
+        return self._names
 
     @property
     def params(self) -> np.ndarray:
@@ -145,14 +159,14 @@ class Robot:
 
     @property
     def is_angle(self) -> np.ndarray:
-        """Shape (E,): True where the parameter is an angle (a rotation element)."""
-        return np.array([e.motion is Motion.ROTATION for e in self.elements])
+        """Shape (E,), read-only: True where the parameter is an angle (a rotation element)."""
+        return self._angles
 
     def index(self, name: str) -> int:
         try:
-            return self.param_names.index(name)
-        except ValueError:
-            raise InputError(f"unknown parameter {name!r}{_suggest(name, self.param_names)}") from None
+            return self._index[name]
+        except (KeyError, TypeError):
+            raise InputError(f"unknown parameter {name!r}{_suggest(str(name), self.param_names)}") from None
 
     def param(self, name: str) -> float:
         return self.elements[self.index(name)].value
