@@ -213,7 +213,8 @@ URDF_HEAD = '<robot name="r"><link name="a"/><link name="b"/>'
     ('<joint name="j" type="revolute"><parent link="a"/><child link="b"/></joint>', {"tip": "bb"},
      "no link 'bb'.*did you mean 'b'"),
     ('<joint name="j" type="revolute"><parent link="a"/><child link="b"/></joint>'
-     '<joint name="k" type="revolute"><parent link="a"/><child link="c"/></joint>', {"tip": "b", "root": "c"},
+     '<link name="c"/><joint name="k" type="revolute"><parent link="a"/><child link="c"/></joint>',
+     {"tip": "b", "root": "c"},
      "'c' .* is not on the path"),
     ('<joint name="j" type="fixed"><parent link="a"/><child link="b"/></joint>', {}, "no movable joint"),
 ])

@@ -57,6 +57,31 @@ def parse_columns(text):
     return out
 
 
+ROBOT_SUFFIXES = (".yaml", ".yml", ".urdf")
+
+
+def _looks_like_robot(value) -> bool:
+    """A built-in robot's name (any case) or a robot file's suffix."""
+    from ._robots import BUILTIN
+    return (str(value).lower() in {k.lower() for k in BUILTIN}
+            or Path(str(value)).suffix.lower() in ROBOT_SUFFIXES)
+
+
+def check_robot_data_order(command, robot_arg, data_arg):
+    """InputError when ``kinecal COMMAND ROBOT DATA`` was given as ``DATA ROBOT``: a ``.csv``
+    where the robot goes, or a robot (a built-in name, a .yaml/.yml/.urdf file) where the
+    data goes and none where the robot goes."""
+    from ._errors import InputError
+    data_first = Path(robot_arg).suffix.lower() == ".csv"
+    if data_first or (_looks_like_robot(data_arg) and not _looks_like_robot(robot_arg)):
+        what = "a CSV file" if data_first else "not a built-in name nor a .yaml or .urdf file"
+        raise InputError(f"{robot_arg}: {what} where the robot goes, and {data_arg!r} looks like the "
+                         f"robot; the order is `kinecal {command} ROBOT DATA` (kinecal {command} "
+                         f"{data_arg} {robot_arg})" if _looks_like_robot(data_arg) else
+                         f"{robot_arg}: {what} where the robot goes; the order is "
+                         f"`kinecal {command} ROBOT DATA`")
+
+
 def load_robot_arg(args, value=None):
     from ._robotfile import load_robot
     return load_robot(value if value is not None else args.robot, tip=args.tip, root=args.root)
@@ -420,6 +445,7 @@ def cmd_evaluate(args):
     import numpy as np
 
     from ._evaluate import evaluate
+    check_robot_data_order("evaluate", args.robot_file, args.data)
     robot = load_robot_arg(args, args.robot_file)
     data = load_data_arg(args, robot, args.data)
     out = evaluate(robot, data)

@@ -252,7 +252,7 @@ def read_targets(path, robot, *, cartesian=False, joint_unit="rad", length_unit=
     rcols = [t.col(k, required=False) for k in ("rx", "ry", "rz")]
     if any(c is not None for c in rcols) and any(c is None for c in rcols):
         missing = [k for k, c in zip(("rx", "ry", "rz"), rcols) if c is None]
-        raise InputError(f"{path}: line 1: orientation needs rx, ry and rz; missing {', '.join(missing)}")
+        raise InputError(f"{path}: line {t.header_line}: orientation needs rx, ry and rz; missing {', '.join(missing)}")
     orientation = rcols[0] is not None
     _check_distinct(t, (jcols if have_q else []) + pcols + rcols)
     q = t.joints(jcols) if have_q else None

@@ -115,26 +115,42 @@ def _split_unit(header):
     return h, None
 
 
+def _is_comment(row) -> bool:
+    """A ``# ...`` line (a comment, skipped like a blank line), or a blank line."""
+    return not row or not any(c.strip() for c in row) or row[0].lstrip().startswith("#")
+
+
 def _read_table(path, text):
-    """The header cells and the data rows ``(line, cells)`` of a CSV text, rectangular."""
+    """The header cells, the header's file line and the data rows ``(line, cells)`` of a CSV
+    text, rectangular. Lines starting with ``#`` (comments) and blank lines are skipped,
+    before the header and between rows; so is Excel's ``sep=,`` first line."""
     reader = csv.reader(io.StringIO(text, newline=None))  # \n, \r\n and \r line ends
+    comment = None
     try:
         header = next(reader)
         if header and len(header) <= 2 and header[0].strip().lower().startswith("sep="):
             header = next(reader)  # Excel's "sep=," hint line
+        while _is_comment(header):
+            comment = (reader.line_num, header) if header else comment
+            header = next(reader)
     except StopIteration:
-        raise InputError(f"{path}: the file is empty") from None
+        what = "only comment lines, no header row" if comment else "empty"
+        raise InputError(f"{path}: the file is {what}") from None
     except csv.Error as exc:
-        raise InputError(f"{path}: line 1: not valid CSV ({exc})") from None
-    if not any(h.strip() for h in header):
-        raise InputError(f"{path}: line 1: the header row is empty")
+        raise InputError(f"{path}: line {reader.line_num}: not valid CSV ({exc})") from None
+    hl = reader.line_num
     if len(header) == 1:
         for sep, what in ((";", "semicolons"), ("\t", "tabs"), ("|", "bars")):
             if sep in header[0]:
-                raise InputError(f"{path}: line 1: one column only; the file looks separated by {what}, "
+                raise InputError(f"{path}: line {hl}: one column only; the file looks separated by {what}, "
                                  "kinecal reads comma-separated files")
     if all(_looks_numeric(h) for h in header):
-        raise InputError(f"{path}: line 1: no header row (the first row is numbers); "
+        if comment and len(comment[1]) > 1:  # '# q1,q2,...': a header written as a comment
+            cut = ",".join(comment[1]).strip()
+            raise InputError(f"{path}: line {hl}: no header row (the first row is numbers); line "
+                             f"{comment[0]} {cut[:40] + ('...' if len(cut) > 40 else '')!r} is a "
+                             "comment, skipped: remove its '#' if it names the columns")
+        raise InputError(f"{path}: line {hl}: no header row (the first row is numbers); "
                          "the first row must name the columns (q1 ... qn, x, y, z)")
     width = len(header)
     body = []
@@ -142,7 +158,7 @@ def _read_table(path, text):
     try:
         for row in reader:
             line = reader.line_num
-            if not row or all(not c.strip() for c in row):
+            if _is_comment(row):
                 continue
             if len(row) != width:
                 raise InputError(f"{path}: line {line}: {len(row)} cells, the header has {width}")
@@ -151,7 +167,7 @@ def _read_table(path, text):
         raise InputError(f"{path}: line {line + 1}: not valid CSV ({exc})") from None
     if not body:
         raise InputError(f"{path}: no data rows after the header")
-    return header, body
+    return header, hl, body
 
 
 def _looks_numeric(cell):
@@ -177,7 +193,7 @@ class _Table:
         self.path, self.robot = path, robot
         self.length_unit, self.joint_unit = length_unit, joint_unit
         self.rotation_unit = "rad"  # rotation-vector columns without a unit in their header
-        self.header, self.body = _read_table(path, read_text(path) if text is None else text)
+        self.header, self.header_line, self.body = _read_table(path, read_text(path) if text is None else text)
         self.names, self.units = map(list, zip(*(_split_unit(h) for h in self.header)))
         self.lines = np.array([ln for ln, _ in self.body])
         self.columns = dict(columns or {})
@@ -201,12 +217,12 @@ class _Table:
         for alias in self.aliases.get(key, []) if not hits else []:
             hits = hits or [i for i, nm in enumerate(names) if nm.lower() == alias]
         if len(hits) > 1:
-            raise InputError(f"{self.path}: line 1: columns {', '.join(str(i + 1) for i in hits)} "
+            raise InputError(f"{self.path}: line {self.header_line}: columns {', '.join(str(i + 1) for i in hits)} "
                              f"({', '.join(repr(self.header[i].strip()) for i in hits)}) all give {target!r}")
         if hits:
             return hits[0]
         if required:
-            raise InputError(f"{self.path}: line 1: missing column {target!r}{_suggest(target, names)}")
+            raise InputError(f"{self.path}: line {self.header_line}: missing column {target!r}{_suggest(target, names)}")
         return None
 
     def joint_cols(self):
@@ -222,21 +238,21 @@ class _Table:
                     known = {k.lower() for k in robot.joint_names} | set(_QUANTITIES)
                     others = [nm for nm in names if nm and nm.lower() not in known
                               and not re.fullmatch(r"q\d+", nm)]
-                    raise InputError(f"{self.path}: line 1: the robot {robot.name!r} has {n} joints "
+                    raise InputError(f"{self.path}: line {self.header_line}: the robot {robot.name!r} has {n} joints "
                                      f"({', '.join(robot.joint_names)}) but the file has joint columns "
                                      f"{', '.join(present)}"
                                      + (f"; other columns: {', '.join(others[:6])}" if others else "")) from None
                 raise
         extra_q = [nm for nm in present if int(nm[1:]) > n]
         if extra_q and all(re.fullmatch(r"q\d+", jn) for jn in robot.joint_names):
-            raise InputError(f"{self.path}: line 1: the robot {robot.name!r} has {n} joints but the "
+            raise InputError(f"{self.path}: line {self.header_line}: the robot {robot.name!r} has {n} joints but the "
                              f"file has joint columns up to {extra_q[-1]}")
         return jcols
 
     def scale(self, i, kind):
         """SI factor of column ``i`` holding a ``length``, ``joint`` or ``rotation`` value."""
         unit = self.units[i]
-        where = f"{self.path}: line 1: column {self.header[i]!r}"
+        where = f"{self.path}: line {self.header_line}: column {self.header[i]!r}"
         if kind == "length":
             unit = unit or self.length_unit
             if unit not in LENGTH_UNITS:
@@ -283,7 +299,7 @@ def _check_distinct(t, used):
     used = [c for c in used if c is not None]
     if len(set(used)) != len(used):
         dup = next(c for c in used if used.count(c) > 1)
-        raise InputError(f"{t.path}: line 1: column {t.header[dup].strip()!r} is mapped to two quantities")
+        raise InputError(f"{t.path}: line {t.header_line}: column {t.header[dup].strip()!r} is mapped to two quantities")
 
 
 def read_measurements(path, robot, *, length_unit="m", joint_unit="rad", columns=None,
@@ -314,7 +330,7 @@ def read_measurements(path, robot, *, length_unit="m", joint_unit="rad", columns
     rcols = [t.col(k, required=False) for k in ("rx", "ry", "rz")]
     if any(c is not None for c in rcols) and not all(c is not None for c in rcols):
         missing = [k for k, c in zip(("rx", "ry", "rz"), rcols) if c is None]
-        raise InputError(f"{path}: line 1: orientation needs rx, ry and rz; missing {', '.join(missing)}")
+        raise InputError(f"{path}: line {t.header_line}: orientation needs rx, ry and rz; missing {', '.join(missing)}")
     has_rot_cols = rcols[0] is not None
     sp_col = t.col("sigma_p", required=False)
     sr_col = t.col("sigma_r", required=False)

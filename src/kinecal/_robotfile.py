@@ -10,6 +10,7 @@ import numpy as np
 import yaml
 
 from ._errors import InputError
+from ._validate import number_problem
 from ._model import (AXES, Convention, Element, JointType, Motion, Robot, _suggest, dh_robot,
                      dh_rows, frame_elements, FRAME_PARAMS)
 
@@ -23,6 +24,8 @@ FRAME_KEYS = ("xyz", "rpy")
 
 def _num(value, where):
     if isinstance(value, bool) or not isinstance(value, (int, float)):
+        if isinstance(value, str) and not value.isascii():  # full-width digits, say
+            raise InputError(f"{where}: {number_problem(value)}")
         raise InputError(f"{where}: expected a number, got {value!r}")
     v = float(value)
     if not math.isfinite(v):
@@ -232,12 +235,19 @@ def save_robot(robot: Robot, path, calibration=None) -> None:
 
 
 class _UniqueKeyLoader(yaml.SafeLoader):
-    """A safe loader that refuses a key given twice in one mapping (PyYAML keeps the last)."""
+    """A safe loader that refuses a key given twice in one mapping (PyYAML keeps the last).
+    Merge keys (``<<: *anchor``, YAML 1.1, as SafeLoader reads them) are kept: a key of the
+    mapping itself overrides the merged one, as YAML defines."""
+
+
+MERGE_TAG = "tag:yaml.org,2002:merge"
 
 
 def _construct_mapping(loader, node, deep=False):
     seen = {}
     for key_node, _ in node.value:
+        if key_node.tag == MERGE_TAG:
+            continue  # `<<: *anchor`: the anchored keys, which the mapping's own keys override
         key = loader.construct_object(key_node, deep=deep)
         try:
             hash(key)
@@ -254,14 +264,29 @@ def _construct_mapping(loader, node, deep=False):
 _UniqueKeyLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_mapping)
 
 
+def _yaml_problem(exc):
+    """The line (1-based, or None) and the problem of a YAML error: where an unclosed quote
+    opens (PyYAML marks the end of the file, where it gave up), else where the problem is,
+    with the line of the collection it is in when that is another one."""
+    pm, cm = getattr(exc, "problem_mark", None), getattr(exc, "context_mark", None)
+    problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+    context = getattr(exc, "context", None) or ""
+    if "quoted scalar" in context and cm is not None and pm is not None and (
+            "end of stream" in problem or "document" in problem):
+        return cm.line + 1, f"a quote opened on this line is not closed; {problem} at line {pm.line + 1}"
+    mark = pm or cm
+    if pm is not None and cm is not None and cm.line != pm.line and context.startswith("while "):
+        problem += f", in {context.split(' ', 2)[-1]} that starts on line {cm.line + 1}"
+    return (mark.line + 1 if mark is not None else None), problem
+
+
 def parse_yaml(path, text):
     """The YAML document of ``text``; InputError naming the file and line when it is not one."""
     try:
         return yaml.load(text, Loader=_UniqueKeyLoader)  # a SafeLoader: no arbitrary objects
     except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None) or getattr(exc, "context_mark", None)
-        where = f" line {mark.line + 1}:" if mark is not None else ""
-        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+        line, problem = _yaml_problem(exc)
+        where = f" line {line}:" if line is not None else ""
         raise InputError(f"{path}:{where} not valid YAML ({problem})") from None
     except RecursionError:
         raise InputError(f"{path}: not valid YAML (nested too deeply)") from None

@@ -41,9 +41,10 @@ from pathlib import Path
 import numpy as np
 
 from ._errors import InputError
-from ._model import (AXES, FRAME_PARAMS, Convention, Element, JointType, Motion, Robot, element_matrix,
-                     frame_elements)
+from ._model import (AXES, FRAME_PARAMS, Convention, Element, JointType, Motion, Robot, _suggest,
+                     element_matrix, frame_elements)
 from ._transforms import invert_transform, matrix_from_axis_angle, matrix_from_rpy
+from ._validate import number_problem
 
 MOVABLE = {"revolute": JointType.REVOLUTE, "continuous": JointType.REVOLUTE,
            "prismatic": JointType.PRISMATIC}
@@ -72,13 +73,16 @@ class UrdfJoint:
 
 
 def _floats(text, n, where):
-    try:
-        vals = [float(v) for v in str(text).split()]
-    except ValueError:
-        vals = []
-    if len(vals) != n or not all(math.isfinite(v) for v in vals):
+    """The ``n`` numbers of an attribute (``"0 0 0.1"``); InputError naming a value that is
+    not a finite ASCII number (``nan``, ``１``), or the count."""
+    tokens = str(text).split()
+    for t in tokens:
+        problem = number_problem(t)
+        if problem is not None:
+            raise InputError(f"{where}: {problem}")
+    if len(tokens) != n:
         raise InputError(f"{where}: expected {n} numbers, got {text!r}")
-    return vals
+    return [float(t) for t in tokens]
 
 
 def rpy_exact(R):
@@ -169,6 +173,9 @@ def _parse_joint(el, path):
     if lim is not None and jtype in ("revolute", "prismatic"):
         lo = _floats(lim.get("lower", "0"), 1, f"{where}: limit lower")[0]
         hi = _floats(lim.get("upper", "0"), 1, f"{where}: limit upper")[0]
+        if lo > hi:
+            raise InputError(f"{where}: limit lower={lim.get('lower', '0')!r} is above "
+                             f"upper={lim.get('upper', '0')!r}")
         if not lo < hi:  # URDF's default 0/0: no usable limits
             lo, hi = -np.inf, np.inf
     mimic = el.find("mimic")
@@ -199,20 +206,51 @@ def parse_urdf(path, text=None):
         raise InputError(f"{path}: not a URDF (the top element is <{root.tag}>, not <robot>)")
     links = [l.get("name") for l in root.findall("link")]
     joints = [_parse_joint(j, path) for j in root.findall("joint")]
+    declared = set(links)
     children = {}
     for j in joints:
+        for role, link in (("parent", j.parent), ("child", j.child)):
+            if link not in declared:
+                unused = declared - {x for k in joints for x in (k.parent, k.child)} - {None}
+                raise InputError(f"{path}: joint {j.name!r}: its {role} link {link!r} is not declared "
+                                 f"as a <link>{_suggest(link, sorted(unused))}")
         if j.child in children:
             raise InputError(f"{path}: link {j.child!r} is the child of two joints "
                              f"({children[j.child].name!r}, {j.name!r})")
         children[j.child] = j
+    _check_no_loop(path, children)
     return root, joints, links
 
 
+def _check_no_loop(path, by_child):
+    """InputError naming the joints and links of a loop (a URDF is a tree), in time linear in
+    the joints: each link's parents are walked once."""
+    state = {}  # link -> 1 while on the current walk up, 2 when known to reach a root
+    order = {link: k for k, link in enumerate(by_child)}  # of the joints into them, in the file
+    for start in by_child:
+        walk, link = [], start
+        while link in by_child and link not in state:
+            state[link] = 1
+            walk.append(link)
+            link = by_child[link].parent
+        if state.get(link) == 1:
+            loop = walk[walk.index(link):][::-1]  # parent before child
+            first = min(range(len(loop)), key=lambda k: order[loop[k]])  # the file's first joint
+            loop = loop[first - 1:] + loop[:first - 1]
+            shown = loop if len(loop) <= 8 else loop[:4] + ["..."] + loop[-3:]
+            joints = [by_child[l].name for l in loop[1:] + loop[:1]]  # joint k: link k -> k + 1
+            names = ", ".join(repr(j) for j in (joints if len(joints) <= 8 else joints[:4] + ["..."]))
+            raise InputError(f"{path}: the joints {names} form a loop (links "
+                             f"{' -> '.join(shown)} -> {loop[0]}): a URDF must be a tree")
+        for l in walk:
+            state[l] = 2
+
+
 def _chain(path, joints, links, tip, root):
-    """The joints from ``root`` to ``tip`` in order, and the names of root and tip."""
-    from ._model import _suggest
+    """The joints from ``root`` to ``tip`` in order, and the names of root and tip (the
+    joints' links are declared and form no loop: :func:`parse_urdf`)."""
     by_child = {j.child: j for j in joints}
-    known = set(links) | set(by_child) | {j.parent for j in joints}
+    known = set(links)
     if tip is None:
         parents = {j.parent for j in joints}
         if TOOL_LINK in known:
@@ -228,11 +266,8 @@ def _chain(path, joints, links, tip, root):
         raise InputError(f"{path}: no link {tip!r} (--tip){_suggest(tip, sorted(known))}")
     if root is not None and root not in known:
         raise InputError(f"{path}: no link {root!r} (--root){_suggest(root, sorted(known))}")
-    chain, link, seen = [], tip, set()
+    chain, link = [], tip
     while link != root and link in by_child:
-        if link in seen:
-            raise InputError(f"{path}: the joints form a loop at link {link!r}")
-        seen.add(link)
         j = by_child[link]
         chain.append(j)
         link = j.parent

@@ -15,6 +15,7 @@ import math
 import os
 import re
 import sys
+import unicodedata
 import warnings as _warnings
 
 from ._errors import InputError
@@ -92,12 +93,32 @@ def check_readable(path) -> None:
 
 
 # -- numbers in a CSV --------------------------------------------------------------------------
-_NUMBER = re.compile(r"^\s*[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?\s*$")
-_NONFINITE = re.compile(r"^\s*[+-]?(nan|inf|infinity)\s*$", re.IGNORECASE)
+_NUMBER = re.compile(r"[+-]?([0-9]+\.?[0-9]*|\.[0-9]+)([eE][+-]?[0-9]+)?")
+_NONFINITE = re.compile(r"[+-]?(nan|inf|infinity)", re.IGNORECASE)
+
+
+def number_problem(text) -> str | None:
+    """What is wrong with ``text`` as one finite decimal number, or None when nothing is.
+
+    A number is ASCII: ``float()``'s extras are refused (underscores ``1_000``, full-width or
+    other non-ASCII digits ``１２３``, which it reads as numbers), and so are NaN and infinity.
+    """
+    s = str(text).strip()
+    if not s:
+        return "is empty"
+    if _NUMBER.fullmatch(s):
+        return None if math.isfinite(float(s)) else f"{s} is out of range"
+    if _NONFINITE.fullmatch(s):
+        return f"{s} is not finite" + (" (not a number)" if s.lstrip("+-").lower() == "nan" else "")
+    odd = next((c for c in s if not c.isascii()), None)
+    if odd is not None and unicodedata.category(odd)[0] in "NPSZ":  # a digit, sign, point, space
+        name = unicodedata.name(odd, "a non-ASCII character")
+        return f"{s!r} is not a number: U+{ord(odd):04X} {name} is not an ASCII character"
+    return f"{s!r} is not a number"
 
 
 def column_numbers(cells, path, column, lines) -> np.ndarray:
-    """A CSV column's cells as finite floats.
+    """A CSV column's cells as finite floats (:func:`number_problem` names a bad cell).
 
     Parameters
     ----------
@@ -112,20 +133,16 @@ def column_numbers(cells, path, column, lines) -> np.ndarray:
     import numpy as np
     try:
         values = np.array([float(c) for c in cells])
-        ok = bool(np.all(np.isfinite(values))) and not any("_" in c for c in cells)
+        ok = bool(np.all(np.isfinite(values))) and not any("_" in c or not c.isascii() for c in cells)
     except ValueError:
         ok = False
     if ok:
         return values
     for cell, line in zip(cells, lines):
-        if _NONFINITE.match(cell):
-            raise InputError(f"{path}: line {line}: column {column!r}: {cell.strip()} is not finite")
-        if not _NUMBER.match(cell):
-            what = "is empty" if not cell.strip() else f"{cell.strip()!r} is not a number"
-            raise InputError(f"{path}: line {line}: column {column!r}: {what}")
-        if not math.isfinite(float(cell)):
-            raise InputError(f"{path}: line {line}: column {column!r}: {cell.strip()} is out of range")
-    raise AssertionError("unreachable: every cell was a finite number")  # pragma: no cover
+        problem = number_problem(cell)
+        if problem is not None:
+            raise InputError(f"{path}: line {line}: column {column!r}: {problem}")
+    return np.array([float(c) for c in cells])  # non-ASCII white space around good numbers
 
 
 # -- measurements ------------------------------------------------------------------------------
