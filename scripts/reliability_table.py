@@ -278,6 +278,7 @@ def cases() -> list:
              {"poses.csv": _csv(["q1", "q2", "q3", "q4", "q5", "q6", "q1"], [r[:6] + [r[0]] for r in jb])},
              out=None),
     ]
+    C += _message_cases(good_b, header, body, robot_yaml, urdf, cal)
     # -- other commands
     C += [
         Case("other commands", "evaluate: NaN in a cell", ["evaluate", "ur5", "data.csv"],
@@ -288,6 +289,45 @@ def cases() -> list:
         Case("usage", "unknown command", ["calibrat", "data.csv"], out=None),
     ]
     return C
+
+
+def _message_cases(good_b, header, body, robot_yaml, urdf, cal) -> list:
+    """Issue 13's weak or wrong messages: each names the file, the line or key, what is wrong."""
+    rf = {"data.csv": good_b}
+    wide = "".join(chr(0xFF10 + int(c)) if c.isdigit() else c for c in body[4][7])  # full-width digits
+    cells = [list(r) for r in body]
+    cells[4][7] = wide
+    merged = robot_yaml.replace("- theta: 0.0\n  d: 0.0\n  a: -0.39225",
+                                "- <<: *shoulder\n  a: -0.39225", 1).replace(
+        "- theta: 0.0\n  d: 0.0\n  a: -0.425", "- &shoulder\n  theta: 0.0\n  d: 0.0\n  a: -0.425", 1)
+    assert merged.count("*shoulder") == 1 and merged.count("&shoulder") == 1
+    urdf_cal = cal("data.csv", "arm.urdf", "--tip", "kinecal_tool")
+    lim = b'lower="-6.283185307179586" upper="6.283185307179586"'
+
+    def u(old, new):
+        assert old in urdf, old
+        return {**rf, "arm.urdf": urdf.replace(old, new, 1)}
+    return [
+        Case("messages", "an unclosed quote in a robot file (line 12, the file ends on 46)",
+             cal("data.csv", "robot.yaml"), {**rf, "robot.yaml": robot_yaml.replace("a: -0.425", 'a: "-0.425', 1).encode()}),
+        Case("messages", "YAML merge keys (<<: *anchor) in a robot file: read", cal("data.csv", "robot.yaml"),
+             {**rf, "robot.yaml": merged.encode()}, 0),
+        Case("messages", "a # comment first line (and one between rows): skipped", cal(),
+             {"data.csv": b"\n".join([b"# exported by the tracker", *good_b.split(b"\n")[:3], b"# paused",
+                                      *good_b.split(b"\n")[3:]])}, 0),
+        Case("messages", "the header written as a # comment", cal(), {"data.csv": b"# " + good_b}),
+        Case("messages", "full-width digits in a CSV cell", cal(), {"data.csv": _csv(header, cells)}),
+        Case("messages", "full-width digits in a robot file", cal("data.csv", "robot.yaml"),
+             {**rf, "robot.yaml": robot_yaml.replace("a: -0.425", "a: -\uff10.\uff14\uff12\uff15", 1).encode()}),
+        Case("messages", "full-width digits in a URDF origin", urdf_cal,
+             u(b'xyz="0 0 0.089159"', 'xyz="0 0 \uff10.089159"'.encode())),
+        Case("messages", "a URDF loop", urdf_cal,
+             u(b'<parent link="kinecal_measurement_frame" />', b'<parent link="kinecal_tool" />')),
+        Case("messages", 'lower="nan" in a URDF limit', urdf_cal, u(lim, lim.replace(b'"-6.283185307179586"', b'"nan"'))),
+        Case("messages", "URDF limits reversed (lower > upper)", urdf_cal, u(lim, b'lower="1.0" upper="-1.0"')),
+        Case("messages", "a URDF joint's link not declared as a <link>", urdf_cal, u(b'<link name="q3_link" />', b"")),
+        Case("messages", "evaluate DATA ROBOT (the arguments swapped)", ["evaluate", "data.csv", "ur5"], rf, out=None),
+    ]
 
 
 def _digest(folder, names):
