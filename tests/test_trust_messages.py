@@ -5,6 +5,7 @@
 import contextlib
 import io
 import os
+import re
 import time
 import warnings
 from pathlib import Path
@@ -195,6 +196,24 @@ def test_comment_lines_are_skipped_and_lines_still_counted(tmp_path):
         read_measurements(p, UR5)
 
 
+@settings(max_examples=15, deadline=None)
+@given(st.lists(st.tuples(st.integers(0, 13), st.sampled_from(["# note", "  #, quoted \"x", "", "#"])),
+                max_size=5))
+def test_comment_lines_anywhere_read_as_without_them(tmp_path_factory, inserts):
+    """Comment and blank lines inserted anywhere (before the header too): the same data, each
+    row on its own file line."""
+    lines = GOOD_CSV.splitlines()
+    for at, text in sorted(inserts, reverse=True):
+        lines.insert(at, text)
+    p = tmp_path_factory.mktemp("c") / "c.csv"
+    p.write_text("\n".join(lines) + "\n")
+    got, want = read_measurements(p, UR5), read_measurements(io.StringIO(), UR5, text=GOOD_CSV)
+    np.testing.assert_array_equal(got.q, want.q)
+    np.testing.assert_array_equal(got.position, want.position)
+    data_lines = [i for i, ln in enumerate(lines, start=1) if ln.strip() and not ln.lstrip().startswith("#")][1:]
+    assert list(got.rows + 1) == data_lines
+
+
 @pytest.mark.parametrize("text, parts", [
     ("# q1,q2,q3,q4,q5,q6,x,y,z\n" + GOOD_CSV.split("\n", 1)[1],
      ["data.csv: line 2: no header row", "line 1 '# q1,q2,q3", "remove its '#'"]),
@@ -232,6 +251,31 @@ def test_a_loop_beside_the_chain_is_found_too(tmp_path):
     (tmp_path / "r.urdf").write_text(f'<robot name="r">{body}</robot>')
     with pytest.raises(InputError, match=r"'k1', 'k2', 'k3' form a loop \(links l2 -> l3 -> l4 -> l2\)"):
         load_urdf(tmp_path / "r.urdf", tip="l1")
+
+
+@settings(max_examples=15, deadline=None)
+@given(st.integers(0, 4), st.integers(1, 8), st.integers(0, 3), st.randoms(use_true_random=False))
+def test_any_urdf_loop_names_every_joint_in_it(tmp_path_factory, lead, size, tail, rnd):
+    """A good chain of ``lead`` joints, and beside it a loop of ``size`` joints (1: a joint
+    that is its own link's parent) with ``tail`` joints hanging off it, in any file order."""
+    ring = [f"r{k}" for k in range(size)]
+    joints = [_joint(f"a{i}", f"l{i}", f"l{i + 1}") for i in range(lead)]
+    joints += [_joint(f"j{k}", ring[k], ring[(k + 1) % size]) for k in range(size)]
+    joints += [_joint(f"t{k}", ring[0] if k == 0 else f"t{k - 1}", f"t{k}") for k in range(tail)]
+    rnd.shuffle(joints)
+    links = _links(lead + 1) + "".join(f'<link name="{n}"/>' for n in ring + [f"t{k}" for k in range(tail)])
+    d = tmp_path_factory.mktemp("loop")
+    (d / "r.urdf").write_text(f'<robot name="r">{links}{"".join(joints)}</robot>')
+    with pytest.raises(InputError) as err:
+        load_urdf(d / "r.urdf", tip=f"l{lead}" if lead else None)
+    msg = str(err.value)
+    assert "form a loop" in msg and "a URDF must be a tree" in msg
+    assert all(f"'j{k}'" in msg for k in range(size)) and "'a" not in msg and "'t" not in msg
+    links = re.search(r"\(links (.*?)\)", msg).group(1).split(" -> ")
+    named = re.findall(r"'(j\d+)'", msg)
+    assert links[0] == links[-1] and sorted(links[:-1]) == sorted(ring)
+    for k, jn in enumerate(named):  # joint k goes from link k to link k + 1 of the message
+        assert _joint(jn, links[k], links[k + 1]) in joints
 
 
 LIMIT = '<limit lower="{lo}" upper="{hi}" effort="1" velocity="1"/>'
