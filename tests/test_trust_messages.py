@@ -214,9 +214,25 @@ def test_comment_lines_anywhere_read_as_without_them(tmp_path_factory, inserts):
     assert list(got.rows + 1) == data_lines
 
 
+def test_numpy_savetxt_header_as_a_comment_is_the_header(tmp_path):
+    """``numpy.savetxt(header=..., delimiter=",")`` writes ``# q1,...``: the comment before the
+    first row of numbers names the columns when it has as many cells."""
+    want = read_measurements(tmp_path / "x.csv", UR5, text=GOOD_CSV)
+    table = np.hstack([want.q, want.position])
+    np.savetxt(tmp_path / "np.csv", table, delimiter=",", header="q1,q2,q3,q4,q5,q6,x,y,z")
+    assert (tmp_path / "np.csv").read_text().startswith("# q1,")
+    got = read_measurements(tmp_path / "np.csv", UR5)
+    np.testing.assert_array_equal(got.q, want.q)
+    assert list(got.rows + 1)[:2] == [2, 3]
+    # an index column named '#' is a header too
+    (tmp_path / "idx.csv").write_text("#," + GOOD_CSV.replace("\n", "\n0,", GOOD_CSV.count("\n") - 1))
+    np.testing.assert_array_equal(read_measurements(tmp_path / "idx.csv", UR5).q, want.q)
+
+
 @pytest.mark.parametrize("text, parts", [
-    ("# q1,q2,q3,q4,q5,q6,x,y,z\n" + GOOD_CSV.split("\n", 1)[1],
-     ["data.csv: line 2: no header row", "line 1 '# q1,q2,q3", "remove its '#'"]),
+    ("# q1,q2,q3,q4,q5,q6,x,y\n" + GOOD_CSV.split("\n", 1)[1],
+     ["data.csv: line 2: no header row", "line 1 '# q1,q2,q3", "is a comment of 8 cells, the row has 9"]),
+    ("# exported\n" + GOOD_CSV.split("\n", 1)[1], ["data.csv: line 2: no header row (the first row is numbers)"]),
     ("# only\n# comments\n", ["data.csv: the file is only comment lines, no header row"]),
 ])
 def test_comment_lines_that_leave_no_header(tmp_path, text, parts):

@@ -123,7 +123,9 @@ def _is_comment(row) -> bool:
 def _read_table(path, text):
     """The header cells, the header's file line and the data rows ``(line, cells)`` of a CSV
     text, rectangular. Lines starting with ``#`` (comments) and blank lines are skipped,
-    before the header and between rows; so is Excel's ``sep=,`` first line."""
+    before the header and between rows; so is Excel's ``sep=,`` first line. Where the first
+    row is numbers, the comment line just before it names the columns if it has as many
+    cells (``numpy.savetxt(..., header="q1,...", delimiter=",")`` writes ``# q1,...``)."""
     reader = csv.reader(io.StringIO(text, newline=None))  # \n, \r\n and \r line ends
     comment = None
     try:
@@ -144,16 +146,23 @@ def _read_table(path, text):
             if sep in header[0]:
                 raise InputError(f"{path}: line {hl}: one column only; the file looks separated by {what}, "
                                  "kinecal reads comma-separated files")
+    body = []
     if all(_looks_numeric(h) for h in header):
-        if comment and len(comment[1]) > 1:  # '# q1,q2,...': a header written as a comment
+        named = [comment[1][0].lstrip()[1:].strip()] + comment[1][1:] if comment else []
+        if len(named) == len(header) > 1 and not any(_looks_numeric(c) for c in named):
+            # numpy.savetxt's header, "# q1,q2,...": the last comment names the columns (as
+            # numpy.genfromtxt(names=True) reads it), the first row of numbers is data
+            body.append((hl, header))
+            header, hl = named, comment[0]
+        elif comment and len(comment[1]) > 1:
             cut = ",".join(comment[1]).strip()
             raise InputError(f"{path}: line {hl}: no header row (the first row is numbers); line "
                              f"{comment[0]} {cut[:40] + ('...' if len(cut) > 40 else '')!r} is a "
-                             "comment, skipped: remove its '#' if it names the columns")
-        raise InputError(f"{path}: line {hl}: no header row (the first row is numbers); "
-                         "the first row must name the columns (q1 ... qn, x, y, z)")
+                             f"comment of {len(comment[1])} cells, the row has {len(header)}")
+        else:
+            raise InputError(f"{path}: line {hl}: no header row (the first row is numbers); "
+                             "the first row must name the columns (q1 ... qn, x, y, z)")
     width = len(header)
-    body = []
     line = reader.line_num
     try:
         for row in reader:
