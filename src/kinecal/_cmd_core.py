@@ -73,13 +73,14 @@ def check_robot_data_order(command, robot_arg, data_arg):
     data goes and none where the robot goes."""
     from ._errors import InputError
     data_first = Path(robot_arg).suffix.lower() == ".csv"
-    if data_first or (_looks_like_robot(data_arg) and not _looks_like_robot(robot_arg)):
-        what = "a CSV file" if data_first else "not a built-in name nor a .yaml or .urdf file"
-        raise InputError(f"{robot_arg}: {what} where the robot goes, and {data_arg!r} looks like the "
-                         f"robot; the order is `kinecal {command} ROBOT DATA` (kinecal {command} "
-                         f"{data_arg} {robot_arg})" if _looks_like_robot(data_arg) else
-                         f"{robot_arg}: {what} where the robot goes; the order is "
-                         f"`kinecal {command} ROBOT DATA`")
+    robot_last = _looks_like_robot(data_arg)
+    if not (data_first or (robot_last and not _looks_like_robot(robot_arg))):
+        return
+    what = "a CSV file" if data_first else "not a built-in name nor a .yaml or .urdf file"
+    other = f", and {data_arg!r} looks like the robot" if robot_last else ""
+    swapped = f" (kinecal {command} {data_arg} {robot_arg})" if robot_last else ""
+    raise InputError(f"{robot_arg}: {what} where the robot goes{other}; the order is "
+                     f"`kinecal {command} ROBOT DATA`{swapped}")
 
 
 def load_robot_arg(args, value=None):
