@@ -10,13 +10,17 @@ settings.register_profile("kinecal", derandomize=True, deadline=None, database=N
 settings.register_profile("explore", deadline=None)
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "kinecal"))
 
-SHARED = Path(__file__).resolve().parents[2] / "shared"
+# The shared data folder beside the checkout (../shared); KINECAL_SHARED names another one
+# (tests/test_trust_values.py points it at a missing folder to see the tests fail).
+SHARED = Path(os.environ.get("KINECAL_SHARED") or Path(__file__).resolve().parents[2] / "shared")
 REAL = SHARED / "data" / "real"
 
 
-@pytest.fixture
+@pytest.fixture(scope="session")
 def real_data():
-    """The shared real data folder; tests that need it skip where it is absent."""
-    if not REAL.exists():
-        pytest.skip(f"shared real data not found at {REAL}")
+    """The shared real data folder. Where it is absent the tests that need it FAIL with the
+    path expected: a real-data test that skips would pass vacuously."""
+    if not REAL.is_dir():
+        pytest.fail(f"shared real data not found at {REAL}: these tests need the shared data "
+                    "folder ../shared beside the checkout (or KINECAL_SHARED=FOLDER)", pytrace=False)
     return REAL

@@ -17,13 +17,11 @@ import kinecal
 from kinecal._errormodels import candidate_parameters
 
 ROOT = Path(__file__).resolve().parents[1]
-REAL = ROOT.parent / "shared" / "data" / "real"
-pytestmark = pytest.mark.skipif(not REAL.exists(), reason=f"shared real data not at {REAL}")
 sys.path.insert(0, str(ROOT / "benchmarks"))
 
 
 @pytest.fixture(scope="module")
-def tiago():
+def tiago(real_data):  # fails, not skips, without ../shared
     import real_data
     with warnings.catch_warnings():  # TIAGo's <calibration> tag, its torso above its limit
         warnings.simplefilter("ignore")

@@ -18,15 +18,15 @@ import kinecal
 from kinecal._errormodels import candidate_parameters, dh_from_chain, joint_axes
 from kinecal._urdf import load_urdf, write_urdf
 
+from conftest import REAL
+
 ROOT = Path(__file__).resolve().parents[1]
-REAL = ROOT.parent / "shared" / "data" / "real"
-pytestmark = pytest.mark.skipif(not REAL.exists(), reason=f"shared real data not at {REAL}")
 sys.path.insert(0, str(ROOT / "benchmarks"))
 HALF_UNIT = 0.005  # mm: FIGAROH's figures are given to 0.01 mm
 
 
 @pytest.fixture(scope="module")
-def sets():
+def sets(real_data):  # fails, not skips, without ../shared
     import warnings
 
     import real_data

@@ -17,13 +17,14 @@ from kinecal._kinematics import identification_jacobian
 from kinecal._urdf import load_urdf, rpy_exact, urdf_text, write_urdf
 from kinecal._validate import KinecalWarning
 
-REAL = Path(__file__).resolve().parents[2] / "shared" / "data" / "real"
+from conftest import REAL
+
 URDFS = [
     ("tiago-mocap/tiago_48_schunk.urdf", "wrist_ft_tool_link", 8),
     ("talos-left-arm/talos_full_v2.urdf", "gripper_left_base_link", 9),
     ("ur10-handeye/ur10_robot.urdf", "wrist_3_link", 6),
 ]
-needs_data = pytest.mark.skipif(not REAL.exists(), reason=f"shared real data not at {REAL}")
+needs_data = pytest.mark.usefixtures("real_data")  # fails, not skips, without ../shared
 
 
 def load(path, tip, **kw):
