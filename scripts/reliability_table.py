@@ -7,6 +7,10 @@
 Each case writes its files into a fresh folder, runs ``kinecal._cli.main(argv)`` in-process
 there, and records the exit status, what kinecal printed on stderr, whether the inputs are
 byte for byte as they were and whether an earlier output file is intact (or none written).
+
+A case may name numbers of a diverged fit (``Case.varies``): they depend on the machine's
+BLAS and CPU (931 m on one machine, 664.2 m on another), so the table prints them as ``…``
+and the tests compare the rest of the line, while the expression must still match.
 """
 
 from __future__ import annotations
@@ -15,6 +19,7 @@ import contextlib
 import hashlib
 import io
 import os
+import re
 import sys
 import tempfile
 from dataclasses import dataclass, field
@@ -27,6 +32,11 @@ DOC = ROOT / "docs" / "reliability.md"
 BEGIN, END = "<!-- reliability-table:begin -->", "<!-- reliability-table:end -->"
 SEED = 20261214
 OLD_OUT = b"# an earlier result that a failed run must leave as it was\n"
+MASK = "…"  # in the table: a number of a diverged fit, which differs between machines
+NUMBER = r"([-+]?[0-9][0-9.]*(?:e[-+]?[0-9]+)?)"  # a number as kinecal prints it (%g, %.4g)
+# the figures of a fit that failed (diverged, or converged to no calibration)
+FITTED_SIZE = rf"fitted a robot of size {NUMBER} m to a robot file of size"
+FAR_FIT = rf"after {NUMBER} evaluations to a model that misses the typical row by {NUMBER} mm \(median\), {NUMBER}%"
 # a UR5e controller's files, cut to what import-ur reads (the vendor's nominal DH, small deltas)
 UR_CONTROL = """[Hardware]
 robot_type = 1 # UR5
@@ -53,6 +63,10 @@ class Case:
     expect: int = 2
     out: str | None = "out.yaml"                 # an earlier output that must survive a failure
     warn: bool = False                           # a `warning:` line is expected
+    # a regular expression on the error line whose groups are numbers of a diverged fit: they
+    # depend on the machine's BLAS and CPU, so the table shows them as MASK; the expression
+    # must match (the message's shape is part of the answer)
+    varies: str | None = None
 
 
 def _good_data():
@@ -152,10 +166,12 @@ def cases() -> list:
     wide = _simulated(robot, qw)
     C += [
         Case("values", "joint outside its limits", cal(), {"data.csv": wide}, 0, warn=True),
-        Case("values", "degrees read as radians", cal(), {"data.csv": _csv(header, deg)}, 1, warn=True),
-        Case("values", "millimetres read as metres", cal(), {"data.csv": _csv(header, mm)}, 1, warn=True),
+        Case("values", "degrees read as radians", cal(), {"data.csv": _csv(header, deg)}, 1, warn=True,
+             varies=FITTED_SIZE),
+        Case("values", "millimetres read as metres", cal(), {"data.csv": _csv(header, mm)}, 1, warn=True,
+             varies=FITTED_SIZE),
         Case("values", "metres read as millimetres", cal("data.csv", "ur5", "--length-unit", "mm"),
-             {"data.csv": good_b}, 1, warn=True),
+             {"data.csv": good_b}, 1, warn=True, varies=FITTED_SIZE),
     ]
     # -- robot files
     def ry(old, new, count=1):
@@ -181,7 +197,7 @@ def cases() -> list:
         Case("robot file", "a twist in degrees", rcal(), {**rf, "robot.yaml": ry(
             "alpha: 1.5707963267948966", "alpha: 90.0")}, 0, warn=True),
         Case("robot file", "a length in millimetres", rcal(), {**rf, "robot.yaml": ry("a: -0.425", "a: -425.0")},
-             1, warn=True),
+             1, warn=True, varies=FITTED_SIZE),
         Case("robot file", "unknown convention", rcal(), {**rf, "robot.yaml": ry("convention: standard", "convention: craig")}),
         Case("robot file", "unknown joint type", rcal(), {**rf, "robot.yaml": ry("- theta: 0.0\n", "- type: rotary\n  theta: 0.0\n")}),
         Case("robot file", "a joint name twice", rcal(), {**rf, "robot.yaml": ry("- theta: 0.0\n", "- name: q1\n  theta: 0.0\n", 2)}),
@@ -206,11 +222,12 @@ def cases() -> list:
         Case("identification", "30 rows of one pose", cal(), {"data.csv": same}),
         Case("identification", "a joint that never moves", cal(), {"data.csv": still_b}, 0, warn=True),
         Case("identification", "data of another robot (a UR5's, fitted as a Puma 560)",
-             cal("data.csv", "puma560"), rf, 1),
+             cal("data.csv", "puma560"), rf, 1, varies=FAR_FIT),
         Case("identification", "a2 of the wrong sign (LM finds the equivalent model)", rcal(),
              {**rf, "robot.yaml": bad_start}, 0),
         Case("identification", "a wrong starting model (Gauss-Newton: no convergence)",
-             rcal() + ["--method", "gauss-newton"], {**rf, "robot.yaml": bad_start}, 1),
+             rcal() + ["--method", "gauss-newton"], {**rf, "robot.yaml": bad_start}, 1,
+             varies=rf"at the nominal model, {NUMBER} at the stop"),
         Case("identification", "unknown parameter in --fix", cal("data.csv", "ur5", "--fix", "alpha9"), rf),
     ]
     # -- output
@@ -347,7 +364,21 @@ def problems(case: Case, got: dict) -> list:
         p.append(f"temporary files left: {got['leftovers']}")
     if case.out and got["status"] != 0 and got["out"] != "unchanged":
         p.append("the earlier output was not kept")
+    if case.varies and not (got["stderr"] and re.search(case.varies, got["stderr"][-1])):
+        p.append(f"the last stderr line does not match {case.varies!r}")
     return p
+
+
+def masked(case: Case, line: str) -> str:
+    """``line`` with the numbers that ``case.varies`` names replaced by MASK."""
+    m = re.search(case.varies, line) if case.varies else None
+    if not m:
+        return line
+    out, end = [], 0
+    for g in range(1, (m.lastindex or 0) + 1):
+        out += [line[end:m.start(g)], MASK]
+        end = m.end(g)
+    return "".join(out) + line[end:]
 
 
 def _cell(text):
@@ -356,7 +387,10 @@ def _cell(text):
 
 def row(i, case: Case, got: dict) -> str:
     """Case ``i``'s row of the table: what was run and what kinecal answered."""
-    msg = "<br>".join(_cell(ln) for ln in got["stderr"][-3:]) or "(nothing)"
+    lines = got["stderr"][-3:]
+    if lines:
+        lines[-1] = masked(case, lines[-1])
+    msg = "<br>".join(_cell(ln) for ln in lines) or "(nothing)"
     cmd = "kinecal " + " ".join(case.argv)
     return (f"| {i} | {case.group}: {_cell(case.what)} | `{_cell(cmd)}` | {got['status']} | {msg} | "
             f"{'unchanged' if got['inputs_unchanged'] else '**changed**'} | {got['out'] or '-'} |")
@@ -372,6 +406,13 @@ def table(results) -> str:
 def main(argv=None) -> int:
     import warnings
     argv = sys.argv[1:] if argv is None else argv
+    if {"-h", "--help"} & set(argv):
+        print(__doc__.strip())
+        return 0
+    unknown = [a for a in argv if a not in ("--write", "--check")]
+    if unknown:
+        print(f"error: unknown option {unknown[0]!r} (--write, --check, --help)", file=sys.stderr)
+        return 2
     warnings.simplefilter("ignore")
     results = [(c, run_case(c)) for c in cases()]
     text = table(results)
