@@ -37,6 +37,7 @@ NUMBER = r"([-+]?[0-9][0-9.]*(?:e[-+]?[0-9]+)?)"  # a number as kinecal prints i
 # the figures of a fit that failed (diverged, or converged to no calibration)
 FITTED_SIZE = rf"fitted a robot of size {NUMBER} m to a robot file of size"
 FAR_FIT = rf"after {NUMBER} evaluations to a model that misses the typical row by {NUMBER} mm \(median\), {NUMBER}%"
+WORSE = rf"position rms [0-9.e+-]+ -> {NUMBER} mm, orientation rms [0-9.e+-]+ -> {NUMBER} deg"
 # a UR5e controller's files, cut to what import-ur reads (the vendor's nominal DH, small deltas)
 UR_CONTROL = """[Hardware]
 robot_type = 1 # UR5
@@ -82,12 +83,13 @@ def _good_data():
     return robot, q, data, text
 
 
-def _simulated(robot, q):
+def _simulated(robot, q, orientation=False):
     import kinecal
     from kinecal._data import write_measurements
     true = kinecal.random_robot(robot, SEED, base_length_sigma=5e-3, base_angle_sigma=5e-3)
     with tempfile.TemporaryDirectory() as d:
-        write_measurements(Path(d) / "s.csv", kinecal.simulate_measurements(true, q, SEED + 3, noise=2e-5))
+        write_measurements(Path(d) / "s.csv", kinecal.simulate_measurements(
+            true, q, SEED + 3, noise=2e-5, angle_noise=2e-4, orientation=orientation))
         return (Path(d) / "s.csv").read_bytes()
 
 
@@ -137,6 +139,8 @@ def cases() -> list:
         Case("cells", "NaN in a cell", cal(), {"data.csv": mutate(4, "y", "nan")}),
         Case("cells", "infinity in a cell", cal(), {"data.csv": mutate(4, "q2", "-inf")}),
         Case("cells", "1e999 (overflows)", cal(), {"data.csv": mutate(4, "x", "1e999")}),
+        Case("cells", "a coordinate of 1e308 (hung in an SVD before)", cal(), {"data.csv": mutate(4, "x", "1e308")}),
+        Case("cells", "a joint of 1e7 rad", cal(), {"data.csv": mutate(4, "q2", "1e7")}),
         Case("cells", "a word in a cell", cal(), {"data.csv": mutate(7, "q3", "n/a")}),
         Case("cells", "an empty cell", cal(), {"data.csv": mutate(7, "z", "")}),
         Case("cells", "decimal comma (quoted)", cal(), {"data.csv": mutate(2, "x", '"0,25"')}),
@@ -164,6 +168,12 @@ def cases() -> list:
     qw = q.copy()
     qw[3, 2] = 3.3  # the elbow beyond its limits +-pi in one row, measured there
     wide = _simulated(robot, qw)
+    pose = _simulated(robot, q, orientation=True).decode().splitlines()
+    ph = pose[0].split(",")
+    rcols = [ph.index(k) for k in ("rx", "ry", "rz")]
+    pb = [ln.split(",") for ln in pose[1:]]
+    rot_deg = [[f"{float(v) * 57.29577951308232!r}" if k in rcols else v for k, v in enumerate(r)] for r in pb]
+    rx100 = [["100" if k == rcols[0] else v for k, v in enumerate(r)] for r in pb]
     C += [
         Case("values", "joint outside its limits", cal(), {"data.csv": wide}, 0, warn=True),
         Case("values", "degrees read as radians", cal(), {"data.csv": _csv(header, deg)}, 1, warn=True,
@@ -172,6 +182,11 @@ def cases() -> list:
              varies=FITTED_SIZE),
         Case("values", "metres read as millimetres", cal("data.csv", "ur5", "--length-unit", "mm"),
              {"data.csv": good_b}, 1, warn=True, varies=FITTED_SIZE),
+        Case("values", "rotation vectors in degrees (rx, ry, rz times 57.3)", cal(), {"data.csv": _csv(ph, rot_deg)},
+             1, warn=True, varies=WORSE),
+        Case("values", "rx = 100 in every row", cal(), {"data.csv": _csv(ph, rx100)}, 1, warn=True, varies=WORSE),
+        Case("values", "radian joints read with --joint-unit deg", ["evaluate", "ur5", "data.csv", "--joint-unit", "deg"],
+             {"data.csv": good_b}, 0, out=None, warn=True),
     ]
     # -- robot files
     def ry(old, new, count=1):
@@ -301,6 +316,11 @@ def cases() -> list:
              {"data.csv": mutate(4, "y", "nan")}, out=None),
         Case("other commands", "evaluate: robot file not YAML", ["evaluate", "robot.yaml", "data.csv"],
              {**rf, "robot.yaml": b"joints: [\n"}, out=None),
+        Case("other commands", "evaluate: a coordinate of 1e308 (printed mean inf before)",
+             ["evaluate", "ur5", "data.csv"], {"data.csv": mutate(4, "x", "1e308")}, out=None),
+        Case("other commands", "evaluate: a robot whose numbers overflow (a = -1e300)",
+             ["evaluate", "robot.yaml", "data.csv"], {**rf, "robot.yaml": ry("a: -0.425", "a: -1.0e+300")}, 1,
+             out=None, warn=True),
         Case("usage", "unknown option", cal() + ["--frobnicate"], rf),
         Case("usage", "unknown command", ["calibrat", "data.csv"], out=None),
     ]

@@ -4,6 +4,8 @@ from pathlib import Path
 import pytest
 from hypothesis import settings
 
+import kinecal
+
 # The suite is deterministic: hypothesis draws the same examples on every run (CI included);
 # HYPOTHESIS_PROFILE=explore draws new ones, to hunt for failures.
 settings.register_profile("kinecal", derandomize=True, deadline=None, database=None)
@@ -14,6 +16,12 @@ settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "kinecal"))
 # (tests/test_trust_values.py points it at a missing folder to see the tests fail).
 SHARED = Path(os.environ.get("KINECAL_SHARED") or Path(__file__).resolve().parents[2] / "shared")
 REAL = SHARED / "data" / "real"
+
+
+@pytest.fixture(scope="session")
+def ur5():
+    """The built-in UR5 (a frozen model: one for the session)."""
+    return kinecal.load_robot("ur5")
 
 
 @pytest.fixture(scope="session")

@@ -59,11 +59,6 @@ def test_the_docs_table_is_the_scripts_output():
 
 # -- the robot and a good data file ------------------------------------------------------------
 @pytest.fixture(scope="module")
-def ur5():
-    return kinecal.load_robot("ur5")
-
-
-@pytest.fixture(scope="module")
 def truth(ur5):
     return kinecal.random_robot(ur5, SEED, base_length_sigma=5e-3, base_angle_sigma=5e-3)
 

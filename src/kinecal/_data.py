@@ -248,14 +248,18 @@ class _Table:
         return ANGLE_UNITS[unit]
 
     def values(self, c, kind, mask=None):
-        """Column ``c`` as SI numbers, shape (M,) (or the rows of ``mask``)."""
-        from ._validate import column_numbers
+        """Column ``c`` as SI numbers, shape (M,) (or the rows of ``mask``); a magnitude no
+        robot has (``magnitude_limit``) is an InputError."""
+        from ._validate import column_numbers, magnitude_limit
         cells = [row[c] for _, row in self.body]
         ln = self.lines
         if mask is not None:
             cells = [cell for cell, m in zip(cells, mask) if m]
             ln = self.lines[mask]
-        return column_numbers(cells, self.path, self.header[c].strip(), ln) * self.scale(c, kind)
+        scale = self.scale(c, kind)
+        limit = magnitude_limit(self.robot, kind)
+        unit = f"{limit:.3g} m" if kind == "length" else f"{limit:.3g} rad"
+        return column_numbers(cells, self.path, self.header[c].strip(), ln, limit / scale, unit) * scale
 
     def joints(self, jcols):
         """The joint columns as an array, shape (M, n), SI."""
@@ -345,7 +349,8 @@ def read_measurements(path, robot, *, length_unit="m", joint_unit="rad", columns
                                  f"{key} must be positive")
             sig[key] = v
     meta = {"length_unit": length_unit, "joint_unit": joint_unit, "warnings": []}
-    for w in measurement_warnings(path, robot, Q, P, lines, length_unit=length_unit, joint_unit=joint_unit):
+    for w in measurement_warnings(path, robot, Q, P, lines, length_unit=length_unit, joint_unit=joint_unit,
+                                  rotvec=Rv if has_rot_cols else None):
         warn(w, meta["warnings"])
     return Measurements(Q, P, rot, has, sig.get("sigma_p"), sig.get("sigma_r"), lines - 1, str(path),
                         tuple(robot.joint_names), meta)

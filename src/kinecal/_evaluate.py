@@ -6,6 +6,7 @@ import numpy as np
 
 from ._identify import calibrate, row_errors
 from ._kinematics import identification_jacobian
+from ._validate import check_finite_errors
 
 
 def evaluate(robot, data) -> dict:
@@ -17,6 +18,7 @@ def evaluate(robot, data) -> dict:
     ``errors_m`` / ``errors_rad`` per row (arrays)
     """
     pos, ang = row_errors(robot, data)
+    check_finite_errors(robot, data, pos)  # never `mean inf`
     out = {"n": int(len(pos)), "mean_mm": float(pos.mean() * 1e3),
            "rms_mm": float(np.sqrt(np.mean(pos ** 2)) * 1e3), "max_mm": float(pos.max() * 1e3)}
     if np.any(np.isfinite(ang)):

@@ -21,6 +21,7 @@ from ._errors import ComputationError, InputError
 from ._kinematics import identification_jacobian, rebind
 from ._model import Convention, Robot
 from ._transforms import left_jacobian_inverse, rotvec_from_matrix
+from ._validate import check_finite_errors, check_improvement
 
 METHODS = ("lm", "gauss-newton")
 LOSSES = ("linear", "huber", "soft_l1")
@@ -436,6 +437,8 @@ def calibrate(robot: Robot, data, *, fix=(), free=None, method="lm", loss="linea
     if method == "gauss-newton" and loss != "linear":
         raise InputError("the gauss-newton method takes only the linear loss")
     _check_data(robot, data)
+    eb, ab = row_errors(robot, data)  # the nominal model's: finite, or there is nothing to fit
+    check_finite_errors(robot, data, eb)
     names = list(robot.param_names)
     held_given = set(robot.select(fix)) if fix else set()
     candidates = [n for n in (robot.select(free) if free is not None else names) if n not in held_given]
@@ -514,8 +517,8 @@ def calibrate(robot: Robot, data, *, fix=(), free=None, method="lm", loss="linea
         if len(dropped):
             result["outliers"] = dropped
     calibrated = result["robot"]
-    eb, ab = row_errors(nominal, data)
     ea, aa = row_errors(calibrated, data)
+    check_improvement(data, eb, ea, ab, aa, result.get("used_rows"), method)  # worse is no calibration
     x_all = calibrated.params
     corrections = dict(zip(names, x_all - nominal.params))
     fixed = tuple(n for n in names if n not in result["identified"])

@@ -229,6 +229,8 @@ def kabsch(src, dst, weights=None):
     cs = w @ src
     cd = w @ dst
     H = (src - cs).T @ ((dst - cd) * w[:, None])
+    if not np.all(np.isfinite(H)):  # LAPACK's SVD of inf never returns, and holds Ctrl-C
+        raise np.linalg.LinAlgError("kabsch: the points are not finite (overflow)")
     U, _, Vt = np.linalg.svd(H)
     D = np.diag([1.0, 1.0, np.sign(np.linalg.det(Vt.T @ U.T)) or 1.0])
     R = Vt.T @ D @ U.T

@@ -17,11 +17,15 @@ import re
 import sys
 import warnings as _warnings
 
-from ._errors import InputError
+from ._errors import ComputationError, InputError
 
 MAX_POSITION_M = 20.0        # a measured point further than this from the origin: mm read as m?
 MAX_REVOLUTE_RAD = 3.0 * math.pi   # 2 pi * 1.5: a revolute joint value beyond it: degrees?
 MAX_PRISMATIC_M = 20.0       # a prismatic joint value beyond it: mm read as m?
+MAX_ROTVEC_RAD = 2.0 * math.pi     # a rotation vector longer than a full turn: degrees?
+SMALL_TURN = 2.1 * math.pi   # --joint-unit deg and every revolute value within +-this many degrees
+                             # (a turn, in radians' numbers) while the joints move: radians?
+WIDE_FACTOR = 4.0            # ... and the limits allow this many times more
 MAX_LINK_M = 20.0            # a DH length beyond it in a robot file: mm?
 LIMIT_TOL = 1e-9             # joint values this far outside a limit are still inside
 CONSTANT_JOINT = 1e-9        # a joint whose readings span less than this never moved
@@ -30,6 +34,12 @@ REFERENCE_SEED = 0           # their seed (recorded, fixed)
 BAD_FIT_FRACTION = 0.05      # a fit whose median error exceeds this fraction of the robot's size failed
 SIZE_FACTOR = 2.0            # ... and so did one that scaled the robot's size by this factor
 MIN_SIZE = 0.1               # m: the size of a robot smaller than this, for these two checks
+WORSE_FRACTION = 0.05        # a fit whose rms and median errors both exceed the nominal model's by
+                             # this fraction plus the noise (sqrt(3) sigma) made the data worse: failed
+# A value of a measurement or joint file beyond these is refused (exit 2), not warned of: no
+# robot or instrument has it, and its squares overflow (1e308 hung an SVD): lengths beyond
+# MAX_MAGNITUDE times the robot's size (at least 1 m), angles beyond MAX_MAGNITUDE rad
+MAX_MAGNITUDE = 1e6
 
 MESSAGE_LIMIT = 400          # characters of an error or warning line; the middle of longer ones is cut
 
@@ -96,14 +106,16 @@ _NUMBER = re.compile(r"^\s*[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?\s*$")
 _NONFINITE = re.compile(r"^\s*[+-]?(nan|inf|infinity)\s*$", re.IGNORECASE)
 
 
-def column_numbers(cells, path, column, lines) -> np.ndarray:
-    """A CSV column's cells as finite floats.
+def column_numbers(cells, path, column, lines, limit=math.inf, unit="") -> np.ndarray:
+    """A CSV column's cells as finite floats of at most ``limit`` in magnitude.
 
     Parameters
     ----------
     cells : sequence of str, length M
     path, column : named in the message
     lines : sequence of int, length M, the file line of each cell
+    limit : float, the largest magnitude accepted, in the file's numbers
+    unit : str, what the limit is in SI (named in the message)
 
     Returns
     -------
@@ -116,6 +128,12 @@ def column_numbers(cells, path, column, lines) -> np.ndarray:
     except ValueError:
         ok = False
     if ok:
+        big = np.flatnonzero(np.abs(values) > limit)
+        if len(big):
+            i = big[0]
+            raise InputError(f"{path}: line {lines[i]}: column {column!r}: {cells[i].strip()} is out of "
+                             f"range (beyond {unit}, which no robot or instrument reaches"
+                             + (f"; {len(big)} rows in all)" if len(big) > 1 else ")"))
         return values
     for cell, line in zip(cells, lines):
         if _NONFINITE.match(cell):
@@ -154,10 +172,34 @@ def joint_warnings(path, robot, q, lines, *, joint_unit="rad"):
             i = outside[0]
             out.append(f"{path}: line {lines[i]}: joint {name} = {qj[i]:.6g} {unit} is outside its "
                        f"limits [{lo:.6g}, {hi:.6g}]" + (f" ({len(outside)} rows in all)" if len(outside) > 1 else ""))
+    if joint_unit == "deg":
+        out += _radians_as_degrees(path, robot, q, lines)
     return out
 
 
-def measurement_warnings(path, robot, q, position, lines, *, length_unit="m", joint_unit="rad"):
+def _radians_as_degrees(path, robot, q, lines):
+    """The warning where joints read in degrees look like radians: every revolute value of
+    the file within +-SMALL_TURN (a turn, in radians' numbers) while the joints move and
+    their limits allow WIDE_FACTOR times more."""
+    import numpy as np
+    from ._model import JointType
+    rev = [j for j, t in enumerate(robot.joint_types) if t is JointType.REVOLUTE]
+    if len(q) < 3 or not rev:
+        return []
+    deg = np.degrees(q[:, rev])  # the file's numbers
+    reach = float(np.abs(deg).max())
+    width = np.asarray(robot.limits[rev, 1] - robot.limits[rev, 0], dtype=float)
+    if reach > SMALL_TURN or np.ptp(deg, axis=0).max() < 0.5 or not (
+            np.degrees(width).max() > WIDE_FACTOR * 2.0 * reach):
+        return []
+    i, k = np.unravel_index(int(np.argmax(np.abs(deg))), deg.shape)
+    return [f"{path}: every revolute joint value lies within +-{reach:.3g} deg (largest: line {lines[i]}, "
+            f"joint {robot.joint_names[rev[k]]} = {deg[i, k]:.6g} deg) though the limits span up to "
+            f"{np.degrees(width).max():.4g} deg: radians read as degrees? drop --joint-unit deg"]
+
+
+def measurement_warnings(path, robot, q, position, lines, *, length_unit="m", joint_unit="rad",
+                         rotvec=None):
     """Warnings on values that are possible but doubtful.
 
     Parameters
@@ -165,6 +207,7 @@ def measurement_warnings(path, robot, q, position, lines, *, length_unit="m", jo
     q : array, shape (M, n), joint values (SI)
     position : array, shape (M, 3), measured points (m)
     lines : array, shape (M,), the file line of each row
+    rotvec : array, shape (M, 3), optional, the measured rotation vectors (rad; zero where none)
 
     Returns
     -------
@@ -178,6 +221,15 @@ def measurement_warnings(path, robot, q, position, lines, *, length_unit="m", jo
     if norm[k] > MAX_POSITION_M:
         hint = "millimetres read as metres? use --length-unit mm" if length_unit == "m" else "wrong unit?"
         out.append(f"{path}: line {lines[k]}: a measured point {norm[k]:.6g} m from the origin: {hint}")
+    if rotvec is not None and len(rotvec):
+        angle = np.linalg.norm(rotvec, axis=1)
+        long = np.flatnonzero(angle > MAX_ROTVEC_RAD)
+        if len(long):
+            k = long[np.argmax(angle[long])]
+            out.append(f"{path}: line {lines[k]}: rotation vector (rx, ry, rz) of {angle[k]:.6g} rad, more "
+                       "than a full turn" + (f" ({len(long)} rows in all)" if len(long) > 1 else "")
+                       + ": degrees read as radians? rx, ry, rz are radians unless the header says "
+                       "'rx (deg)'")
     reach = robot_reach(robot)
     moving = len(q) >= 3 and np.ptp(q, axis=0).max() > 0.1
     if reach > 0.1 and moving and np.ptp(position, axis=0).max() < 1e-2 * reach:
@@ -186,6 +238,13 @@ def measurement_warnings(path, robot, q, position, lines, *, length_unit="m", jo
                    f"{spread / reach:.2%} of the robot's size ({reach:.3g} m): metres read as "
                    "millimetres, or a robot file in millimetres?")
     return out
+
+
+def magnitude_limit(robot, kind) -> float:
+    """The largest magnitude (SI) of a ``"length"`` (m) or an angle (rad) that a file of
+    ``robot``'s measurements may hold: MAX_MAGNITUDE times the robot's size (at least 1 m),
+    or MAX_MAGNITUDE rad."""
+    return MAX_MAGNITUDE * max(robot_reach(robot), 1.0) if kind == "length" else MAX_MAGNITUDE
 
 
 def robot_reach(robot) -> float:
@@ -303,13 +362,64 @@ def excitation_report(robot, data, candidates, ident):
     return warns, reasons
 
 
+def check_finite_errors(robot, data, errors) -> None:
+    """ComputationError unless the position errors (m, shape (M,)) of ``robot`` at ``data``
+    are finite: a model whose numbers overflow gives no figure to print (not ``inf``)."""
+    import numpy as np
+    bad = np.flatnonzero(~np.isfinite(errors))
+    if len(bad):
+        raise ComputationError(f"{data.source}: the model {robot.name!r} gives no finite position at "
+                               f"{_plural(len(bad), 'row')} (first: file line {int(data.rows[bad[0]]) + 1}): "
+                               "its numbers overflow; check the robot file's values and units")
+
+
+def check_improvement(data, before, after, angle_before, angle_after, used=None, method="lm") -> None:
+    """ComputationError when a fit makes the data worse than the nominal model did.
+
+    On the fitted rows ``used`` (all when None), for the positions and, where measured, for
+    the orientations, each separately: the fit failed when both its rms and its median row
+    error exceed the nominal model's by more than ``WORSE_FRACTION`` of them plus the noise
+    level (sqrt(3) times the median sigma per axis, the rms error noise alone gives a row).
+    Both statistics, so that a robust loss that leaves a few outliers worse while it fits
+    the rest is not a failure; the noise, so that a good nominal model refitted to noisy
+    data is not one either.
+
+    Parameters
+    ----------
+    data : Measurements
+    before, after : arrays, shape (M,), position error per row (m) of the nominal and fitted model
+    angle_before, angle_after : arrays, shape (M,), orientation error (rad), NaN where not measured
+    used : array of int, optional, the rows the fit used
+    """
+    import numpy as np
+    used = np.arange(len(data)) if used is None else np.asarray(used)
+    rot = used[data.has_rotation[used]]
+    figures, worse = [], False
+    for what, b, a, sigma, unit, f in (
+            ("position", before[used], after[used], data.sigma_p[used], "mm", 1e3),
+            ("orientation", angle_before[rot], angle_after[rot], data.sigma_r[rot], "deg", 180.0 / math.pi)):
+        if not len(b):
+            continue
+        rms_b, rms_a = np.sqrt(np.mean(b ** 2)), np.sqrt(np.mean(a ** 2))
+        med_b, med_a = np.median(b), np.median(a)
+        noise = math.sqrt(3.0) * float(np.median(sigma))
+        bad = (rms_a > rms_b * (1 + WORSE_FRACTION) + noise and med_a > med_b * (1 + WORSE_FRACTION) + noise)
+        worse = worse or bad
+        figures.append(f"{what} rms {rms_b * f:.4g} -> {rms_a * f:.4g} {unit}")
+    if worse:
+        hint = ("the unit of rx, ry, rz (radians unless the header says 'rx (deg)'), "
+                if data.n_rotation else "")
+        raise ComputationError(f"{data.source}: {method} made the data worse than the nominal model "
+                               f"({len(used)} fitted rows: {', '.join(figures)}): a failed calibration; "
+                               f"check {hint}the robot, its tool and the units; nothing was written")
+
+
 def check_fit(robot, data, method, nfev, nominal=None) -> None:
     """ComputationError when a converged fit is no calibration: it still misses the median
     row by more than ``BAD_FIT_FRACTION`` of the robot's size (a local minimum or the wrong
     robot), or it scaled the robot's size (the sum of its link lengths) by more than
     ``SIZE_FACTOR`` either way (data in other units, or of another robot)."""
     import numpy as np
-    from ._errors import ComputationError
     from ._kinematics import forward_kinematics
     after = robot_reach(robot)
     before = robot_reach(nominal) if nominal is not None else after
