@@ -254,6 +254,28 @@ def _construct_mapping(loader, node, deep=False):
 _UniqueKeyLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_mapping)
 
 
+class _TooLarge(yaml.constructor.ConstructorError):
+    """An integer beyond any float (5000 digits, say): bad input, not a parser failure."""
+
+
+def _construct_int(loader, node):
+    """YAML integers, refusing those no float can hold (Python refuses to convert more than
+    4300 digits at all: a ValueError that is not the file's fault)."""
+    text = str(node.value)
+    try:
+        value = yaml.SafeLoader.construct_yaml_int(loader, node)
+    except ValueError:
+        value = None
+    if value is None or abs(value).bit_length() > 1024:
+        raise _TooLarge(None, None, f"an integer of {len(text)} characters ({text[:8]}...), "
+                        "too large for any robot",
+                        node.start_mark)
+    return value
+
+
+_UniqueKeyLoader.add_constructor("tag:yaml.org,2002:int", _construct_int)
+
+
 def parse_yaml(path, text):
     """The YAML document of ``text``; InputError naming the file and line when it is not one."""
     try:
@@ -262,6 +284,8 @@ def parse_yaml(path, text):
         mark = getattr(exc, "problem_mark", None) or getattr(exc, "context_mark", None)
         where = f" line {mark.line + 1}:" if mark is not None else ""
         problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+        if isinstance(exc, _TooLarge):
+            raise InputError(f"{path}:{where} {problem}") from None
         raise InputError(f"{path}:{where} not valid YAML ({problem})") from None
     except RecursionError:
         raise InputError(f"{path}: not valid YAML (nested too deeply)") from None
