@@ -244,7 +244,7 @@ def test_an_interrupted_write_leaves_the_earlier_file(tmp_path, monkeypatch, fau
         raise fault
 
     monkeypatch.setattr(os, "replace", failing)
-    with pytest.raises((KeyboardInterrupt, kinecal.ComputationError)):
+    with pytest.raises((KeyboardInterrupt, kinecal.InputError)):  # a full disk: exit 2, not 1
         write_atomic(out, "new content\n" * 1000)
     monkeypatch.setattr(os, "replace", real)
     assert out.read_text() == "earlier\n"

@@ -11,6 +11,7 @@ import importlib
 import sys
 
 from ._errors import KinecalError
+from ._io import BAD_PATH_ERRORS, error_from_os
 from ._validate import one_line
 
 # modules that register commands, in the order `kinecal --help` lists them
@@ -47,8 +48,23 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _written(run) -> str:
+    """What a failed run had already written (its outputs are written together, so either
+    none or all of them), to end its error line truthfully."""
+    files = list(run.written) if run is not None else []
+    if not files:
+        return "no output was written" if run is not None else ""
+    return f"written in full before: {', '.join(files)}"
+
+
+def _error(message, run) -> str:
+    done = _written(run)
+    return f"error: {one_line(message)}" + (f" ({done})" if run is not None and run.written else "")
+
+
 def main(argv=None) -> int:
     """Run the command line; returns the exit status (0 done, 1 failed, 2 bad input)."""
+    run = None  # the run's record of what it wrote (kinecal._io.outputs_together)
     try:
         parser = build_parser()
         argv = list(sys.argv[1:] if argv is None else argv)
@@ -58,7 +74,7 @@ def main(argv=None) -> int:
             print("error: no command given; `kinecal --help` lists them", file=sys.stderr)
             return 2
         from ._validate import cli_session  # warnings as `warning:` lines, inputs never written
-        with cli_session():
+        with cli_session() as run:
             return int(args.func(args) or 0)
     except SystemExit as exc:  # --help and --version end here: a status, not an exception
         return exc.code if isinstance(exc.code, int) else 0
@@ -66,18 +82,25 @@ def main(argv=None) -> int:
         print(f"error: {one_line(exc)}", file=sys.stderr)
         return 2
     except KinecalError as exc:
-        print(f"error: {one_line(exc)}", file=sys.stderr)
+        print(_error(exc, run), file=sys.stderr)
         return exc.exit_status
     except KeyboardInterrupt:
-        print("error: interrupted; no output was written", file=sys.stderr)
+        print(f"error: interrupted; {_written(run) or 'no output was written'}", file=sys.stderr)
         return 130
     except BrokenPipeError:
         return 0
     except MemoryError:
-        print("error: out of memory", file=sys.stderr)
+        print(_error("out of memory", run), file=sys.stderr)
         return 1
+    except OSError as exc:  # a file or the system at fault, where no reader or writer said so
+        if exc.errno not in BAD_PATH_ERRORS:
+            print(_error(f"internal error ({type(exc).__name__}: {exc}); please report it", run), file=sys.stderr)
+            return 1
+        print(_error(error_from_os(exc, doing="cannot be used"), run), file=sys.stderr)
+        return 2
     except Exception as exc:  # never a traceback to the user
-        print(f"error: internal error ({type(exc).__name__}: {one_line(exc)}); please report it", file=sys.stderr)
+        print(_error(f"internal error ({type(exc).__name__}: {one_line(exc)}); please report it", run),
+              file=sys.stderr)
         return 1
 
 

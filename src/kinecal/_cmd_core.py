@@ -101,14 +101,15 @@ def warn(message):
 
 # -- output files -------------------------------------------------------------------------------
 def check_output(path, inputs=(), *, folder_ok=False):
-    """Check before any work that ``path`` can be written and is none of the input files."""
+    """Check before any work that ``path`` can be written and is none of the input files
+    (``kinecal._io.check_output_path``: no folder, FIFO, device or read-only file; a symbolic
+    link is written through)."""
     from ._errors import InputError
+    from ._io import check_output_path
     p = Path(path)
-    parent = p.parent if str(p.parent) else Path(".")
-    if p.is_dir() and not folder_ok:
-        raise InputError(f"{path}: is a folder, not a file name")
-    if not folder_ok and not parent.is_dir():
-        raise InputError(f"{path}: folder {parent} does not exist")
+    if folder_ok and p.is_dir():
+        return
+    check_output_path(path)
     for src in inputs:
         if src is not None and Path(src).exists() and p.exists() and p.resolve() == Path(src).resolve():
             raise InputError(f"{path}: is an input file of this run; input files are never overwritten")
@@ -301,8 +302,8 @@ def cmd_calibrate(args):
     from ._errormodels import candidate_parameters
     from ._evaluate import cross_validate, split_holdout
     from ._identify import calibrate
-    from ._io import write_atomic
-    from ._robotfile import dumps_robot
+    from ._io import commit_outputs, write_atomic
+    from ._robotfile import robot_file_text
 
     if args.holdout is not None:
         _check_fraction(args.holdout, "--holdout")
@@ -366,12 +367,13 @@ def cmd_calibrate(args):
     for k in ("holdout_n", "holdout_mean_mm", "holdout_max_mm", "seed"):
         if k in summary:
             calib[k] = summary[k]
-    robot_text = dumps_robot(res.robot, calibration=_jsonable(calib))  # fails before anything is written
+    robot_text = robot_file_text(res.robot, args.out, calibration=_jsonable(calib))  # fails before any write
     if args.report:
         from ._report import write_report
         with progress("writing the report"):
             write_report(args.report, res, holdout=held, data=fit, provenance=prov)
     write_atomic(args.out, robot_text)
+    commit_outputs()  # the robot and the report together
     for w in res.warnings:
         warn(_rows_of_file(w, fit_idx))
     if args.json:
@@ -456,8 +458,8 @@ def cmd_evaluate(args):
 def cmd_simulate(args):
     from ._data import write_measurements
     from ._errors import InputError
-    from ._io import write_atomic
-    from ._robotfile import dict_from_robot, dumps_robot
+    from ._io import commit_outputs, write_atomic
+    from ._robotfile import dict_from_robot, robot_file_text
     from ._simulate import random_configurations, random_robot, simulate_measurements
 
     if args.poses is not None and args.poses < 1:
@@ -508,10 +510,11 @@ def cmd_simulate(args):
             "actual_robot": dict_from_robot(actual)}
     texts = {meta_path: dumps_json(meta)}  # every file's text first: a failure writes nothing
     if args.save_actual:
-        texts[args.save_actual] = dumps_robot(actual)
+        texts[args.save_actual] = robot_file_text(actual, args.save_actual)
     write_measurements(args.out, data)
     for path, text in texts.items():
         write_atomic(path, text)
+    commit_outputs()  # the CSV, its .json and the actual robot together
     print(f"wrote {n_poses} simulated measurements of {actual.name if args.actual else robot.name}"
           f"{' (perturbed)' if perturbation else ''} to {args.out} (seed {seed}, noise {args.noise_mm} mm"
           f"{f', {args.noise_deg} deg' if args.orientation else ''}); how: {meta_path}"
@@ -581,8 +584,9 @@ def cmd_show(args):
 
 # -- demo ---------------------------------------------------------------------------------------
 def cmd_demo(args):
-    from ._demo import format_demo, run_demo, write_demo
+    from ._demo import DEMO_FILES, format_demo, run_demo, write_demo
     from ._errors import InputError
+    from ._io import commit_outputs
     if args.poses < 1 or args.holdout < 1:
         raise InputError("--poses and --holdout must be at least 1")
     if not (math.isfinite(args.noise_mm) and args.noise_mm >= 0):
@@ -592,6 +596,9 @@ def cmd_demo(args):
         raise InputError(f"{out}: exists and is not a folder")
     if not out.parent.is_dir():
         raise InputError(f"{out}: folder {out.parent} does not exist")
+    if out.is_dir():
+        for name in DEMO_FILES:
+            check_output(out / name)
     seed = resolve_seed(args.seed)
     with progress(f"demo: simulating and calibrating {args.poses} poses"):
         demo = run_demo(poses=args.poses, holdout=args.holdout, noise_mm=args.noise_mm, seed=seed,
@@ -603,6 +610,7 @@ def cmd_demo(args):
                                  f"tool {'estimated' if args.free_frames else 'held at identity'}")
     with progress("demo: writing the report"):
         paths = write_demo(demo, out, prov)
+        commit_outputs()  # the three files together
     print(f"\nwrote {', '.join(str(p) for p in paths)}")
     return 0
 

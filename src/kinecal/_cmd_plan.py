@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-from ._cmd_core import add_robot_args, load_robot_arg, print_json
+from ._cmd_core import add_robot_args, check_output, load_robot_arg, print_json
 from ._errors import InputError
 
 
@@ -80,6 +80,7 @@ def _indices_line(obs):
 
 def cmd_plan(args):
     from ._errormodels import candidate_parameters
+    from ._io import commit_outputs
     from ._plan import plan_poses, predict_accuracy, read_joints, resolve_seed, write_joints
     robot = load_robot_arg(args)
     constraints = constraints_from_args(args, robot)
@@ -119,12 +120,14 @@ def cmd_plan(args):
         raise InputError("plan: --poses N and --out POSES.csv are required (or --predict POSES.csv)")
     if args.poses < 1:
         raise InputError(f"--poses: expected a positive number, got {args.poses}")
+    check_output(args.out, (args.robot, args.keep))
     keep = read_joints(args.keep, robot, joint_unit=args.joint_unit) if args.keep else None
     res = plan_poses(robot, args.poses, rng=args.seed, candidates=args.candidates, free=free,
                      fix=fix, orientation=args.orientation, sigma_p=sigma_p, sigma_r=sigma_r,
                      criterion=args.criterion, keep=keep, constraints=constraints,
                      n_holdout=args.holdout, refine=not args.no_refine, bound=not args.no_bound)
     write_joints(args.out, robot, res.q)
+    commit_outputs()
     if args.json:
         print_json({**res.summary(), "out": str(args.out)})
     else:

@@ -5,26 +5,29 @@ from __future__ import annotations
 import io
 import math
 import sys
+from pathlib import Path
 
 import numpy as np
 
+from ._cmd_core import add_data_args, add_robot_args, check_output, load_robot_arg, print_json
 from ._errors import ComputationError, InputError
+from ._io import commit_outputs, write_atomic
 
 
 def cmd_import_ur(args):
-    from ._robotfile import dumps_robot
-    from ._io import write_atomic
+    from ._robotfile import robot_file_text
     from ._ur import check_same_fk, ur_robot
+    check_output(args.out, (args.calibration, args.urcontrol))
     raw = ur_robot(args.urcontrol, args.calibration, name=args.name, convert=False)
     robot = ur_robot(args.urcontrol, args.calibration, name=args.name)
     dev = check_same_fk(raw, robot, "import-ur")
-    write_atomic(args.out, dumps_robot(robot))
+    write_atomic(args.out, robot_file_text(robot, args.out))
+    commit_outputs()
     big = max(abs(raw.param(f"d{i}")) for i in range(1, 7))
     out = {"out": args.out, "max_abs_d_controller_m": big,
            "max_abs_d_written_m": max(abs(robot.param(f"d{i}")) for i in range(1, 7)),
            "fk_difference_m": dev, "hayati_links": [i for i in range(1, 7) if robot.param(f"beta{i}") != 0.0]}
     if args.json:
-        from ._cmd_core import print_json
         print_json(out)
     else:
         print(f"wrote {args.out}: links {out['hayati_links']} with beta (controller |d| up to {big:.4g} m, "
@@ -34,8 +37,6 @@ def cmd_import_ur(args):
 
 def _load_nominal(value, args):
     """``--nominal``: a urcontrol.conf (nominal [DH]) or a robot."""
-    from pathlib import Path
-    from ._cmd_core import load_robot_arg
     if value is None:
         return None
     if Path(value).suffix.lower() == ".conf":
@@ -44,22 +45,25 @@ def _load_nominal(value, args):
 
 
 def cmd_export(args):
-    from ._cmd_core import load_robot_arg
     from ._export import export_text
-    from ._io import write_atomic
+    suffix = Path(args.out).suffix.lower()
+    if (suffix == ".urdf") != (args.format == "urdf") and suffix in (".urdf", ".yaml", ".yml"):
+        raise InputError(f"{args.out}: the name says {suffix[1:].upper()} but --format is {args.format}; "
+                         "give a name that matches the format")
+    check_output(args.out, (args.robot_file, args.nominal))
     robot = load_robot_arg(args, args.robot_file)
     text = export_text(robot, args.format, nominal=_load_nominal(args.nominal, args))
     write_atomic(args.out, text)
+    commit_outputs()
     print(f"wrote {args.out} ({args.format})")
     return 0
 
 
 def cmd_compensate(args):
-    from ._cmd_core import load_robot_arg
     from ._compensate import compensate, read_targets, solve_with_restarts
     from ._data import ANGLE_UNITS, LENGTH_UNITS
-    from ._io import write_atomic
     from ._model import JointType
+    check_output(args.out, (args.targets, args.model, args.nominal))
     model = load_robot_arg(args, args.model)
     nominal = load_robot_arg(args, args.nominal) if args.nominal else None
     if not args.cartesian and nominal is None:
@@ -94,12 +98,12 @@ def cmd_compensate(args):
                   res.status[k], str(int(res.iterations[k])), f"{res.condition[k]:.3g}"]
         buf.write(",".join(cells) + "\n")
     write_atomic(args.out, buf.getvalue())
+    commit_outputs()
     summary = res.summary()
     for k in np.flatnonzero(~res.success)[:20]:
         print(f"row {k + 1}: {res.status[k]} (residual {res.position_error[k] * 1e3:.3g} mm, "
               f"{math.degrees(res.angle_error[k]):.3g} deg, condition {res.condition[k]:.3g})", file=sys.stderr)
     if args.json:
-        from ._cmd_core import print_json
         print_json(summary)
     else:
         print(f"wrote {args.out}: {summary['converged']} of {summary['n']} rows converged; max residual "
@@ -122,7 +126,6 @@ def _start(args, robot):
 
 
 def register(sub):
-    from ._cmd_core import add_data_args, add_robot_args
     p = sub.add_parser("import-ur", help="a Universal Robots controller's calibration as a robot file")
     p.add_argument("calibration", metavar="CALIBRATION.conf", help="calibration.conf ([mounting] deltas)")
     p.add_argument("--urcontrol", required=True, metavar="URCONTROL.conf", help="urcontrol.conf ([DH])")

@@ -22,6 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 REFERENCE, ACTUAL = "ur5-seed", "ur5-seed-actual"
+DEMO_FILES = ("report.html", "calibrated.yaml", "summary.json")  # what `demo --out DIR` writes in DIR
 # the seed's own result table (metres), "Before calibration [m]" / "After calibration [m]"
 SEED_RESULT = {"before_max_m": 0.104921, "after_max_m": 0.076716,
                "before_mean_m": 0.045500, "after_mean_m": 0.033416}
@@ -164,7 +165,7 @@ def write_demo(demo: Demo, folder, provenance) -> list:
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     s = summary(demo)
-    paths = [folder / "report.html", folder / "calibrated.yaml", folder / "summary.json"]
+    paths = [folder / name for name in DEMO_FILES]
     calib = {k: s[k] for k in ("seed", "noise_mm", "poses", "holdout", "rank", "before_mean_mm",
                                "after_mean_mm", "after_max_mm")}
     texts = {paths[1]: dumps_robot(demo.result.robot, calibration=calib),  # fail before writing

@@ -174,10 +174,8 @@ def export_text(robot: Robot, fmt: str, *, nominal=None) -> str:
     if fmt == "ur-kinematics":
         return dumps_ur_kinematics(robot)
     if fmt == "urdf":  # a robot read from a URDF keeps that file's tree, meshes and names
-        from pathlib import Path
-        from ._urdf import urdf_text
-        src = robot.meta.get("urdf")
-        return urdf_text(robot, src if src and Path(src).exists() else None)
+        from ._urdf import robot_urdf_text
+        return robot_urdf_text(robot)
     if fmt == "ur-calibration":
         if nominal is None:
             raise InputError("--format ur-calibration needs --nominal (urcontrol.conf or a UR robot)")

@@ -12,6 +12,7 @@ import yaml
 from ._errors import InputError
 from ._model import (AXES, Convention, Element, JointType, Motion, Robot, _suggest, dh_robot,
                      dh_rows, frame_elements, FRAME_PARAMS)
+from ._urdf import robot_urdf_text
 
 TOP_KEYS = ("name", "convention", "joints", "base", "tool", "calibration", "elements", "source",
             "meta")
@@ -225,10 +226,20 @@ def dumps_robot(robot: Robot, calibration=None) -> str:
                      default_flow_style=False, width=100)
 
 
+def robot_file_text(robot: Robot, path, calibration=None) -> str:
+    """The text of the robot file ``path`` in the format its suffix names: a URDF for
+    ``.urdf`` (:func:`~kinecal._urdf.robot_urdf_text`, which :func:`load_robot` reads back with
+    the same forward kinematics; ``calibration`` is kept in YAML only), else YAML."""
+    if Path(path).suffix.lower() == ".urdf":
+        return robot_urdf_text(robot)
+    return dumps_robot(robot, calibration)
+
+
 def save_robot(robot: Robot, path, calibration=None) -> None:
-    """Write a robot file atomically (a temporary file renamed over ``path``)."""
+    """Write a robot file atomically (a temporary file renamed over ``path``), as a URDF
+    where ``path`` ends in ``.urdf`` (:func:`robot_file_text`), else as YAML."""
     from ._io import write_atomic
-    write_atomic(path, dumps_robot(robot, calibration))
+    write_atomic(path, robot_file_text(robot, path, calibration))
 
 
 class _UniqueKeyLoader(yaml.SafeLoader):

@@ -458,7 +458,13 @@ def write_urdf(robot: Robot, path, template=None) -> None:
         (links without geometry) is written.
     """
     from ._io import write_atomic
+    write_atomic(path, robot_urdf_text(robot, template))
+
+
+def robot_urdf_text(robot: Robot, template=None) -> str:
+    """The text of :func:`write_urdf`: :func:`urdf_text` with ``template`` defaulting to the
+    URDF the robot was read from (``robot.meta["urdf"]``), if it is still there."""
     if template is None:
         src = robot.meta.get("urdf")
         template = src if src and Path(src).exists() else None
-    write_atomic(path, urdf_text(robot, template))
+    return urdf_text(robot, template)

@@ -342,10 +342,11 @@ def _fk(robot, q):
 @contextlib.contextmanager
 def cli_session(stream=None):
     """For one command-line run: KinecalWarnings printed as one ``warning: ...`` line each,
-    other warnings hidden, input files protected from being written over, SIGTERM handled
-    as Ctrl-C.
+    other warnings hidden, input files protected from being written over, the outputs
+    written together at the end (``kinecal._io.outputs_together``; yields its record of what
+    was written), SIGTERM handled as Ctrl-C.
     """
-    from ._io import protect_inputs
+    from ._io import outputs_together, protect_inputs
     stream = stream if stream is not None else sys.stderr
 
     def show(message, category, filename, lineno, file=None, line=None):
@@ -355,8 +356,8 @@ def cli_session(stream=None):
     with _warnings.catch_warnings():
         _warnings.simplefilter("always", KinecalWarning)
         _warnings.showwarning = show
-        with protect_inputs(), _terminate_as_interrupt():
-            yield
+        with protect_inputs(), _terminate_as_interrupt(), outputs_together() as written:
+            yield written
 
 
 @contextlib.contextmanager
