@@ -19,6 +19,7 @@ import sys
 import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Callable
 
 import numpy as np
 
@@ -53,6 +54,7 @@ class Case:
     expect: int = 2
     out: str | None = "out.yaml"                 # an earlier output that must survive a failure
     warn: bool = False                           # a `warning:` line is expected
+    setup: Callable | None = None                # makes special files in the case's folder
 
 
 def _good_data():
@@ -287,6 +289,31 @@ def cases() -> list:
         Case("usage", "unknown option", cal() + ["--frobnicate"], rf),
         Case("usage", "unknown command", ["calibrat", "data.csv"], out=None),
     ]
+    # -- output files that cannot be written, and bad input once taken for an internal error
+    C += [
+        Case("output", "--out is a FIFO", ["calibrate", "data.csv", "--robot", "ur5", "--out", "pipe"], rf,
+             out=None, setup=lambda d: os.mkfifo(d / "pipe")),
+        Case("output", "--out is a device", ["calibrate", "data.csv", "--robot", "ur5", "--out", "/dev/null"],
+             rf, out=None),
+        Case("output", "--report is a FIFO (--out is not written either)", cal() + ["--report", "pipe"], rf,
+             setup=lambda d: os.mkfifo(d / "pipe")),
+        Case("output", "--out is a symbolic link to an earlier file: written through, the link kept",
+             ["calibrate", "data.csv", "--robot", "ur5", "--out", "link.yaml"], rf, 0,
+             setup=lambda d: (d / "link.yaml").symlink_to("out.yaml")),
+        Case("output", "--out is a read-only file", cal(), rf, setup=lambda d: (d / "out.yaml").chmod(0o444)),
+        Case("output", "--out ends in / (a folder)", ["calibrate", "data.csv", "--robot", "ur5", "--out", "newdir/"],
+             rf, out=None),
+        Case("output", "--out inside /proc", ["calibrate", "data.csv", "--robot", "ur5", "--out", "/proc/out.yaml"],
+             rf, out=None),
+        Case("output", "--out of 300 characters (longer than the system allows)",
+             ["calibrate", "data.csv", "--robot", "ur5", "--out", "o" * 295 + ".yaml"], rf, out=None),
+        Case("output", "--out through a file", ["calibrate", "data.csv", "--robot", "ur5", "--out", "data.csv/out.yaml"],
+             rf, out=None),
+        Case("output", "--out model.urdf: a URDF is written", ["calibrate", "data.csv", "--robot", "ur5", "--out",
+                                                             "model.urdf"], rf, 0, out=None),
+        Case("output", "export --format urdf to a .yaml name", ["export", "ur5", "--format", "urdf", "--out", "out.yaml"]),
+        Case("robot file", "a number of 5000 digits", rcal(), {**rf, "robot.yaml": ry("a: -0.425", "a: " + "7" * 5000)}),
+    ]
     return C
 
 
@@ -308,6 +335,8 @@ def run_case(case: Case) -> dict:
             (folder / name).write_bytes(content)
         if case.out:
             (folder / case.out).write_bytes(OLD_OUT)
+        if case.setup:
+            case.setup(folder)
         before = _digest(folder, case.files)
         err, out = io.StringIO(), io.StringIO()
         cwd = os.getcwd()
