@@ -641,7 +641,7 @@ def register(sub):
                                    "and write the calibrated robot to OUT.")
     p.add_argument("data", metavar="DATA", help="measurement CSV (see docs/cli.md)")
     add_robot_args(p)
-    p.add_argument("--out", required=True, metavar="OUT", help="calibrated robot file (YAML) to write")
+    p.add_argument("--out", required=True, metavar="OUT", help="calibrated robot file to write (YAML; a URDF where OUT ends in .urdf)")
     p.add_argument("--fix", metavar="LIST",
                    help="comma-separated parameters, groups (base, tool, joints, offsets, jointN) "
                         "or globs to hold at their given values")
@@ -715,7 +715,7 @@ def register(sub):
     p.add_argument("--outlier-mm", type=float, default=5.0, metavar="MM",
                    help="size of the outliers' extra error in mm (default 5)")
     p.add_argument("--seed", type=int, metavar="S", help="random seed (default: a fresh one, printed)")
-    p.add_argument("--save-actual", metavar="FILE", help="also write the measured robot as a robot file")
+    p.add_argument("--save-actual", metavar="FILE", help="also write the measured robot as a robot file (a URDF where FILE ends in .urdf)")
     p.set_defaults(func=cmd_simulate)
 
     p = sub.add_parser("robots", help="list the built-in robots")

@@ -129,7 +129,8 @@ def register(sub):
     p = sub.add_parser("import-ur", help="a Universal Robots controller's calibration as a robot file")
     p.add_argument("calibration", metavar="CALIBRATION.conf", help="calibration.conf ([mounting] deltas)")
     p.add_argument("--urcontrol", required=True, metavar="URCONTROL.conf", help="urcontrol.conf ([DH])")
-    p.add_argument("--out", required=True, metavar="ROBOT.yaml")
+    p.add_argument("--out", required=True, metavar="ROBOT.yaml",
+                   help="robot file to write (a URDF where it ends in .urdf)")
     p.add_argument("--name", default="ur", help="the robot's name in the file")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_import_ur)
