@@ -229,6 +229,12 @@ def test_out_inside_proc(work):
     assert "no new file can be made in folder /proc" in msg
 
 
+@pytest.mark.skipif(not Path("/proc/self").is_dir(), reason="no /proc on this system")
+def test_demo_into_proc_is_refused_before_the_work(work):
+    msg = assert_refused(work, ["demo", "--out", "/proc/kinecal-demo"], ["/proc/kinecal-demo"])
+    assert "no new file can be made in folder /proc" in msg
+
+
 def test_a_file_name_too_long(work):
     long = "a" * 300 + ".yaml"
     msg = assert_refused(work, CAL + ["--out", long], ["aaaa"])

@@ -596,9 +596,8 @@ def cmd_demo(args):
         raise InputError(f"{out}: exists and is not a folder")
     if not out.parent.is_dir():
         raise InputError(f"{out}: folder {out.parent} does not exist")
-    if out.is_dir():
-        for name in DEMO_FILES:
-            check_output(out / name)
+    for path in ([out / name for name in DEMO_FILES] if out.is_dir() else [out]):
+        check_output(path)  # a new folder: that one can be made where it is to be
     seed = resolve_seed(args.seed)
     with progress(f"demo: simulating and calibrating {args.poses} poses"):
         demo = run_demo(poses=args.poses, holdout=args.holdout, noise_mm=args.noise_mm, seed=seed,
