@@ -278,7 +278,7 @@ def test_a_full_disk_while_writing_is_bad_input_and_keeps_the_earlier_file(work,
 
     monkeypatch.setattr(os, "fsync", full)
     msg = assert_refused(work, CAL + ["--out", "out.yaml"], ["out.yaml"])
-    assert "no space left" in msg
+    assert "No space left" in msg
     assert (work / "out.yaml").read_text() == EARLIER
 
 
@@ -420,7 +420,7 @@ def test_a_rename_that_fails_midway_says_which_were_written(work, monkeypatch):
     monkeypatch.setattr(os, "replace", second_fails)
     status, err, _ = run(*SIM)
     assert status == 1
-    assert err == ["error: s.csv.json: cannot be written (input/output error); not written: "
+    assert err == ["error: s.csv.json: cannot be written (Input/output error); not written: "
                    "s.csv.json, actual.yaml (written in full before: s.csv)"]
     assert (work / "s.csv.json").read_text() == EARLIER and (work / "actual.yaml").read_text() == EARLIER
     assert (work / "s.csv").read_text() != EARLIER

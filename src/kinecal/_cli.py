@@ -49,17 +49,14 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _written(run) -> str:
-    """What a failed run had already written (its outputs are written together, so either
-    none or all of them), to end its error line truthfully."""
-    files = list(run.written) if run is not None else []
-    if not files:
-        return "no output was written" if run is not None else ""
-    return f"written in full before: {', '.join(files)}"
+    """What a failed run had already written (its outputs are written together: all of them
+    or none), to end its error line truthfully; "" if nothing."""
+    return f"written in full before: {', '.join(run.written)}" if run is not None and run.written else ""
 
 
 def _error(message, run) -> str:
     done = _written(run)
-    return f"error: {one_line(message)}" + (f" ({done})" if run is not None and run.written else "")
+    return f"error: {one_line(message)}" + (f" ({done})" if done else "")
 
 
 def main(argv=None) -> int:

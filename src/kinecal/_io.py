@@ -34,7 +34,7 @@ BAD_PATH_ERRORS = frozenset(getattr(errno, name) for name in (
     "EDQUOT", "ELOOP", "EEXIST", "EXDEV", "ETXTBSY", "EBUSY", "EFBIG", "EINVAL", "ENXIO",
     "ENODEV") if hasattr(errno, name))
 _REASONS = {errno.EACCES: "permission denied", errno.EPERM: "permission denied",
-            errno.EROFS: "read-only file system", errno.ENOSPC: "no space left on the device",
+            errno.EROFS: "read-only file system",
             errno.ENAMETOOLONG: "file name too long", errno.ENOTDIR: "a part of the path is not a folder",
             errno.ELOOP: "too many levels of symbolic links"}
 _KINDS = ((stat.S_ISFIFO, "a named pipe (FIFO)"), (stat.S_ISCHR, "a character device"),
@@ -46,8 +46,8 @@ def _real(path) -> str:
 
 
 def reason(exc: OSError) -> str:
-    """A short lower-case reason for an OSError (``permission denied``)."""
-    return _REASONS.get(exc.errno) or (exc.strerror or str(exc)).lower()
+    """A short reason for an OSError: ``permission denied``, else the system's words."""
+    return _REASONS.get(exc.errno) or exc.strerror or str(exc)
 
 
 def error_from_os(exc: OSError, path=None, doing="cannot be written", then=""):
