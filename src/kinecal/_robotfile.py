@@ -13,6 +13,7 @@ from ._errors import InputError
 from ._validate import number_problem
 from ._model import (AXES, Convention, Element, JointType, Motion, Robot, _suggest, dh_robot,
                      dh_rows, frame_elements, FRAME_PARAMS)
+from ._urdf import robot_urdf_text
 
 TOP_KEYS = ("name", "convention", "joints", "base", "tool", "calibration", "elements", "source",
             "meta")
@@ -228,10 +229,20 @@ def dumps_robot(robot: Robot, calibration=None) -> str:
                      default_flow_style=False, width=100)
 
 
+def robot_file_text(robot: Robot, path, calibration=None) -> str:
+    """The text of the robot file ``path`` in the format its suffix names: a URDF for
+    ``.urdf`` (:func:`~kinecal._urdf.robot_urdf_text`, which :func:`load_robot` reads back with
+    the same forward kinematics; ``calibration`` is kept in YAML only), else YAML."""
+    if Path(path).suffix.lower() == ".urdf":
+        return robot_urdf_text(robot)
+    return dumps_robot(robot, calibration)
+
+
 def save_robot(robot: Robot, path, calibration=None) -> None:
-    """Write a robot file atomically (a temporary file renamed over ``path``)."""
+    """Write a robot file atomically (a temporary file renamed over ``path``), as a URDF
+    where ``path`` ends in ``.urdf`` (:func:`robot_file_text`), else as YAML."""
     from ._io import write_atomic
-    write_atomic(path, dumps_robot(robot, calibration))
+    write_atomic(path, robot_file_text(robot, path, calibration))
 
 
 class _UniqueKeyLoader(yaml.SafeLoader):
@@ -280,6 +291,28 @@ def _yaml_problem(exc):
     return (mark.line + 1 if mark is not None else None), problem
 
 
+class _TooLarge(yaml.constructor.ConstructorError):
+    """An integer beyond any float (5000 digits, say): bad input, not a parser failure."""
+
+
+def _construct_int(loader, node):
+    """YAML integers, refusing those no float can hold (Python refuses to convert more than
+    4300 digits at all: a ValueError that is not the file's fault)."""
+    text = str(node.value)
+    try:
+        value = yaml.SafeLoader.construct_yaml_int(loader, node)
+    except ValueError:
+        value = None
+    if value is None or abs(value).bit_length() > 1024:
+        raise _TooLarge(None, None, f"an integer of {len(text)} characters ({text[:8]}...), "
+                        "too large for any robot",
+                        node.start_mark)
+    return value
+
+
+_UniqueKeyLoader.add_constructor("tag:yaml.org,2002:int", _construct_int)
+
+
 def parse_yaml(path, text):
     """The YAML document of ``text``; InputError naming the file and line when it is not one."""
     try:
@@ -287,6 +320,8 @@ def parse_yaml(path, text):
     except yaml.YAMLError as exc:
         line, problem = _yaml_problem(exc)
         where = f" line {line}:" if line is not None else ""
+        if isinstance(exc, _TooLarge):
+            raise InputError(f"{path}:{where} {problem}") from None
         raise InputError(f"{path}:{where} not valid YAML ({problem})") from None
     except RecursionError:
         raise InputError(f"{path}: not valid YAML (nested too deeply)") from None
