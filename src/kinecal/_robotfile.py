@@ -291,13 +291,13 @@ def load_robot(path_or_name, *, tip=None, root=None) -> Robot:
     path_or_name : str or path-like
     tip, root : str, optional; for a URDF, the measured link and the chain's root link
     """
-    from ._robots import BUILTIN, builtin_robot
+    from ._robots import builtin_name, builtin_robot, unknown_builtin_hint
     s = os.fspath(path_or_name)
-    if s in BUILTIN:
+    if builtin_name(s) is not None:
         return builtin_robot(s)
     p = Path(s)
     if not p.exists():
-        hint = _suggest(s, list(BUILTIN))
+        hint = unknown_builtin_hint(s)
         raise InputError(f"{s}: no such file and not a built-in robot{hint} (see `kinecal robots`)")
     if p.suffix.lower() == ".urdf":
         from ._urdf import load_urdf

@@ -9,7 +9,9 @@ limits; the elbow is mechanically +-pi on most arms, taken as such here).
 
 from __future__ import annotations
 
+import difflib
 import math
+import re
 
 import numpy as np
 
@@ -104,6 +106,44 @@ BUILTIN = {
 }
 
 
+def _folded(name: str) -> str:
+    """A name without regard to case: ``UR5e``, ``ur5E`` and ``ur5e`` fold to one."""
+    return name.casefold()
+
+
+def _bare(name: str) -> str:
+    """A name without case or punctuation: ``KUKA_KR6 R900`` and ``kuka-kr6-r900`` agree."""
+    return re.sub(r"[^0-9a-z]", "", name.casefold())
+
+
+def builtin_name(name: str):
+    """The built-in robot that ``name`` names without regard to case, or None."""
+    if name in BUILTIN:
+        return name
+    hits = [k for k in BUILTIN if _folded(k) == _folded(name)]
+    return hits[0] if len(hits) == 1 else None
+
+
+def unknown_builtin_hint(name: str) -> str:
+    """What to say of a name that is no built-in robot (text to follow "not a built-in robot").
+
+    A spelling of a built-in that differs only in punctuation is the same robot, offered as
+    "did you mean"; names merely close to it are *other* models and are listed as such,
+    never offered as if they were the one meant (``ur12e`` is not ``ur10e``).
+    """
+    same = [k for k in BUILTIN if _bare(k) == _bare(name)]
+    if same:
+        return f" (did you mean {same[0]!r}?)"
+    close = difflib.get_close_matches(_folded(name), [_folded(k) for k in BUILTIN], n=3, cutoff=0.6)
+    if not close:
+        return ""
+    names = ", ".join(k for c in close for k in BUILTIN if _folded(k) == c)
+    return f"; other models with close names, not the same robot: {names}"
+
+
 def builtin_robot(name):
-    """A built-in robot by name (``kinecal robots`` lists them)."""
-    return BUILTIN[name]()
+    """A built-in robot by name, without regard to case (``kinecal robots`` lists them)."""
+    key = builtin_name(name)
+    if key is None:
+        raise KeyError(name)
+    return BUILTIN[key]()
