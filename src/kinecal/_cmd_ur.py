@@ -43,12 +43,43 @@ def _load_nominal(value, args):
     return load_robot_arg(args, value)
 
 
+def _calibration_block(path):
+    """The ``calibration:`` block of a robot file, or None (a built-in, a URDF, none written)."""
+    from pathlib import Path
+    from ._io import read_text
+    from ._robotfile import parse_yaml
+    p = Path(path)
+    if not p.is_file() or p.suffix.lower() == ".urdf":
+        return None
+    data = parse_yaml(path, read_text(p))
+    return data.get("calibration") if isinstance(data, dict) else None
+
+
 def cmd_export(args):
-    from ._cmd_core import load_robot_arg
+    from pathlib import Path
+    from ._cmd_core import check_output, load_robot_arg, warn
     from ._export import export_text
+    from ._export_fit import EXPORT_TOL_MM, FIX_FOR, flange_deviation, recalibrate_command, representable
     from ._io import write_atomic
+    check_output(args.out, (args.robot_file, args.nominal))
     robot = load_robot_arg(args, args.robot_file)
-    text = export_text(robot, args.format, nominal=_load_nominal(args.nominal, args))
+    nominal = _load_nominal(args.nominal, args)
+    near = representable(robot, args.format, nominal)
+    if near is not robot:
+        dev = flange_deviation(robot, near)
+        held = "tool" if args.format == "ur-kinematics" else "base and tool"
+        what = (f"{args.robot_file}: {args.format} cannot hold its {held}: {dev['max_mm']:.4f} mm, "
+                f"{dev['max_deg']:.4f} deg at the flange (max of {dev['n']} poses, seed {dev['seed']})")
+        if dev["max_mm"] >= EXPORT_TOL_MM:
+            cmd = recalibrate_command(_calibration_block(args.robot_file), robot, args.format,
+                                      str(Path(args.out).with_suffix("")))
+            how = (f"a model it holds: {cmd}" if cmd else "calibrate again with --fix "
+                   + ",".join(FIX_FOR[args.format]))
+            raise InputError(f"{what}, not below {EXPORT_TOL_MM} mm; {how} (or --format urdf)")
+        if dev["max_mm"] > 1e-9:
+            warn(f"{what}; written without it")
+        robot = near
+    text = export_text(robot, args.format, nominal=nominal)
     write_atomic(args.out, text)
     print(f"wrote {args.out} ({args.format})")
     return 0

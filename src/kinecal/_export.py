@@ -33,6 +33,44 @@ _IDENTITY_TOL = 1e-12
 
 
 # -- ur_description kinematics ----------------------------------------------------------------
+def ur_layout(robot: Robot):
+    """The robot in the ``ur_description`` layout, before the check that it fits.
+
+    Returns
+    -------
+    base : array (4, 4), the base frame (folded into the shoulder's origin)
+    origins : list of 6 arrays (4, 4), each joint's origin with its axis turned onto z
+    after : array (4, 4), what follows joint 6's motion (a6, alpha6, beta6, the tool) in
+        joint 6's turned frame; the layout holds it only as a screw along z
+    turn : array (4, 4), joint 6's turn ``P`` (``after`` is ``P^T`` times the robot's own)
+    """
+    from ._urdf import joint_origins
+    if robot.n_joints != 6 or any(t is not JointType.REVOLUTE for t in robot.joint_types):
+        raise InputError(f"robot {robot.name!r}: ur-kinematics needs six revolute joints")
+    base, origins, axes, tool = joint_origins(robot)
+    P = np.eye(4)
+    for j, u in enumerate(axes, start=1):
+        P = np.eye(4)
+        if np.linalg.norm(np.asarray(u) - [0, 0, 1]) > _IDENTITY_TOL:
+            # turn the joint's axis onto z: fold P into this origin and P^T into the next
+            from ._kinematics import _frame_to_z
+            P[:3, :3] = _frame_to_z(u)
+            origins[j - 1] = origins[j - 1] @ P
+            if j < 6:
+                origins[j] = P.T @ origins[j]
+            else:
+                tool = P.T @ tool
+    return base, origins, tool, P
+
+
+def screw_part(T):
+    """The screw along and about z nearest ``T`` (4, 4): ``Tz(T[2, 3]) Rz(yaw)`` with the yaw
+    of ``T``'s x axis; it commutes with a joint turning about z."""
+    yaw = math.atan2(T[1, 0], T[0, 0])
+    c, s = math.cos(yaw), math.sin(yaw)
+    return np.array([[c, -s, 0, 0], [s, c, 0, 0], [0, 0, 1, T[2, 3]], [0, 0, 0, 1]])
+
+
 def ur_kinematics_from_robot(robot: Robot) -> dict:
     """The ``ur_description`` kinematics mapping of a six-joint revolute robot.
 
@@ -40,29 +78,14 @@ def ur_kinematics_from_robot(robot: Robot) -> dict:
     -------
     dict ``{"kinematics": {shoulder: {x, y, z, roll, pitch, yaw}, ...}}`` (SI)
     """
-    from ._urdf import frame_values, joint_origins
-    if robot.n_joints != 6 or any(t is not JointType.REVOLUTE for t in robot.joint_types):
-        raise InputError(f"robot {robot.name!r}: ur-kinematics needs six revolute joints")
-    base, origins, axes, tool = joint_origins(robot)
-    for j, u in enumerate(axes, start=1):
-        if np.linalg.norm(np.asarray(u) - [0, 0, 1]) > _IDENTITY_TOL:
-            # turn the joint's axis onto z: fold P into this origin and P^T into the next
-            from ._kinematics import _frame_to_z
-            P = np.eye(4)
-            P[:3, :3] = _frame_to_z(u)
-            origins[j - 1] = origins[j - 1] @ P
-            if j < 6:
-                origins[j] = P.T @ origins[j]
-            else:
-                tool = P.T @ tool
+    from ._urdf import frame_values
+    base, origins, tool, _ = ur_layout(robot)
     # what follows joint 6's motion must turn with it (a screw along its axis): then it
     # commutes with Rz(q_6) and moves into wrist_3's origin; anything else is a tool
-    c, s = tool[0, 0], tool[1, 0]
-    screw = np.array([[c, -s, 0, 0], [s, c, 0, 0], [0, 0, 1, tool[2, 3]], [0, 0, 0, 1]])
-    if np.max(np.abs(tool - screw)) > 1e-12:
+    if np.max(np.abs(tool - screw_part(tool))) > 1e-12:
         raise InputError(f"robot {robot.name!r}: its flange is off joint 6's axis or tilted (a tool "
                          "frame, or a6/alpha6/beta6 not zero); the ur-kinematics layout has no "
-                         "tool (use --format urdf, or a robot calibrated with --fix tool)")
+                         "tool (use --format urdf)")
     origins[5] = origins[5] @ tool
     origins[0] = base @ origins[0]
     kin = {}
