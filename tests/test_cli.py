@@ -151,7 +151,7 @@ def test_bad_robot_file(capsys, tmp_path, sim_csv, case):
 def test_unknown_builtin(capsys, tmp_path, sim_csv):
     out = tmp_path / "out.yaml"
     rc, _, err = run(capsys, "calibrate", sim_csv, "--robot", "ur5x", "--out", out)
-    assert_one_error(rc, err, "not a built-in robot (did you mean 'ur5'?)")
+    assert_one_error(rc, err, "not a built-in robot; other models with close names, not the same robot: ur5")
     assert not out.exists()
     rc, _, err = run(capsys, "show", "no-such-robot")
     assert_one_error(rc, err, "not a built-in robot")

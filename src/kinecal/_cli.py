@@ -18,6 +18,7 @@ COMMAND_MODULES = (
     "kinecal._cmd_core",   # demo, calibrate, evaluate, simulate, robots, show
     "kinecal._cmd_plan",   # plan
     "kinecal._cmd_ur",     # import-ur, export, compensate
+    "kinecal._cmd_program",  # program
 )
 
 

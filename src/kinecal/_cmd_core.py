@@ -36,6 +36,13 @@ def add_data_args(p):
     p.add_argument("--joint-unit", choices=("rad", "deg"), default="rad",
                    help="unit of revolute joint values in the CSV where a header names none "
                         "(default rad)")
+    add_joint_space_arg(p)
+
+
+def add_joint_space_arg(p):
+    p.add_argument("--joint-space", choices=("model", "controller"),
+                   help="joint values in files are the model's joints or the controller's axes "
+                        "(default controller where the robot declares controller_axes, else model)")
 
 
 def add_columns_arg(p):
@@ -63,9 +70,12 @@ def load_robot_arg(args, value=None):
 
 
 def load_data_arg(args, robot, path):
+    from ._axes import in_space, measurements_in_model, resolve_joint_space
     from ._data import read_measurements
-    return read_measurements(path, robot, length_unit=args.length_unit, joint_unit=args.joint_unit,
-                             columns=parse_columns(getattr(args, "columns", None)))
+    space = resolve_joint_space(robot, getattr(args, "joint_space", None))
+    data = read_measurements(path, in_space(robot, space), length_unit=args.length_unit,
+                             joint_unit=args.joint_unit, columns=parse_columns(getattr(args, "columns", None)))
+    return measurements_in_model(robot, data, space)
 
 
 def _jsonable(obj):
@@ -487,9 +497,11 @@ def cmd_simulate(args):
         perturbation = {"length_sigma_mm": args.perturb_mm, "angle_sigma_deg": deg}
     else:
         actual, perturbation = robot, None
+    from ._axes import in_space, measurements_in_space, model_joints, resolve_joint_space
+    space = resolve_joint_space(robot, args.joint_space)
     if args.joints:
         from ._plan import read_joints  # warns on joints outside the limits, degrees as radians
-        q = read_joints(args.joints, robot, joint_unit=args.joint_unit)
+        q = model_joints(robot, read_joints(args.joints, in_space(robot, space), joint_unit=args.joint_unit), space)
     else:
         q = random_configurations(robot, args.poses, rng)
     n_poses = len(q)
@@ -509,7 +521,7 @@ def cmd_simulate(args):
     texts = {meta_path: dumps_json(meta)}  # every file's text first: a failure writes nothing
     if args.save_actual:
         texts[args.save_actual] = dumps_robot(actual)
-    write_measurements(args.out, data)
+    write_measurements(args.out, measurements_in_space(robot, data, space))
     for path, text in texts.items():
         write_atomic(path, text)
     print(f"wrote {n_poses} simulated measurements of {actual.name if args.actual else robot.name}"
@@ -566,7 +578,8 @@ def robot_table(robot) -> str:
         xyz = " ".join(_num(v[k] * 1e3) for k in ("x", "y", "z"))
         rpy = " ".join(_num(math.degrees(v[k])) for k in ("roll", "pitch", "yaw"))
         lines.append(f"{prefix}: xyz [mm] {xyz}   rpy [deg] {rpy}")
-    return "\n".join(lines)
+    from ._axes import axis_map_lines
+    return "\n".join(lines + axis_map_lines(robot))
 
 
 def cmd_show(args):
@@ -696,6 +709,7 @@ def register(sub):
                             "e.g. a `kinecal plan` output; SI, or --joint-unit)")
     p.add_argument("--joint-unit", choices=("rad", "deg"), default="rad",
                    help="unit of revolute joints in --joints without a unit in the header (default rad)")
+    add_joint_space_arg(p)
     p.add_argument("--out", required=True, metavar="DATA.csv", help="measurement CSV to write")
     p.add_argument("--noise-mm", type=float, default=0.02, metavar="MM",
                    help="position noise sigma per axis in mm (default 0.02)")

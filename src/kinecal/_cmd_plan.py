@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-from ._cmd_core import add_robot_args, load_robot_arg, print_json
+from ._cmd_core import add_joint_space_arg, add_robot_args, load_robot_arg, print_json
 from ._errors import InputError
 
 
@@ -80,8 +80,13 @@ def _indices_line(obs):
 
 def cmd_plan(args):
     from ._errormodels import candidate_parameters
+    from ._axes import file_joints, in_space, model_joints, resolve_joint_space
     from ._plan import plan_poses, predict_accuracy, read_joints, resolve_seed, write_joints
     robot = load_robot_arg(args)
+    space = resolve_joint_space(robot, args.joint_space)
+
+    def read_in_space(path):
+        return model_joints(robot, read_joints(path, in_space(robot, space), joint_unit=args.joint_unit), space)
     constraints = constraints_from_args(args, robot)
     sigma_p, sigma_r = _noise(args)
     fix = [s for s in (args.fix or "").split(",") if s.strip()]
@@ -89,7 +94,7 @@ def cmd_plan(args):
     if args.predict:
         if args.poses is not None or args.out or args.keep:
             raise InputError("plan --predict FILE takes no --poses, --out or --keep")
-        q = read_joints(args.predict, robot, joint_unit=args.joint_unit)
+        q = read_in_space(args.predict)
         seed = resolve_seed(args.seed)
         acc = predict_accuracy(robot, q, n_holdout=args.holdout, rng=seed, free=free, fix=fix,
                                sigma_p=sigma_p, sigma_r=sigma_r, orientation=args.orientation,
@@ -119,12 +124,12 @@ def cmd_plan(args):
         raise InputError("plan: --poses N and --out POSES.csv are required (or --predict POSES.csv)")
     if args.poses < 1:
         raise InputError(f"--poses: expected a positive number, got {args.poses}")
-    keep = read_joints(args.keep, robot, joint_unit=args.joint_unit) if args.keep else None
+    keep = read_in_space(args.keep) if args.keep else None
     res = plan_poses(robot, args.poses, rng=args.seed, candidates=args.candidates, free=free,
                      fix=fix, orientation=args.orientation, sigma_p=sigma_p, sigma_r=sigma_r,
                      criterion=args.criterion, keep=keep, constraints=constraints,
                      n_holdout=args.holdout, refine=not args.no_refine, bound=not args.no_bound)
-    write_joints(args.out, robot, res.q)
+    write_joints(args.out, in_space(robot, space), file_joints(robot, res.q, space))
     if args.json:
         print_json({**res.summary(), "out": str(args.out)})
     else:
@@ -169,6 +174,7 @@ def register(sub):
                    help="random feasible configurations the error is predicted at (default 2000)")
     p.add_argument("--joint-unit", choices=("rad", "deg"), default="rad",
                    help="unit of revolute joints in --keep/--predict files and --limits (default rad)")
+    add_joint_space_arg(p)  # --out, --keep, --predict files; --limits are the model's joints
     p.add_argument("--limits", metavar="LO:HI,...", help="joint limits, one LO:HI per joint (default the robot's)")
     p.add_argument("--floor-z", type=float, metavar="Z", help="measured point at least Z m high in the robot's base frame")
     p.add_argument("--floor-frames", action="store_true", help="every joint frame's origin above --floor-z too")

@@ -86,6 +86,7 @@ def cmd_export(args):
 
 
 def cmd_compensate(args):
+    from ._axes import axis_map, axis_names, file_joints, in_space, model_joints, resolve_joint_space
     from ._cmd_core import load_robot_arg
     from ._compensate import compensate, read_targets, solve_with_restarts
     from ._data import ANGLE_UNITS, LENGTH_UNITS
@@ -99,14 +100,19 @@ def cmd_compensate(args):
         model = model.with_frame("base", nominal.frame("base")).with_frame("tool", nominal.frame("tool"))
     opts = dict(length_scale=args.length_scale, max_iterations=args.max_iterations,
                 tol_position=args.tol_mm * 1e-3, tol_angle=math.radians(args.tol_deg))
+    # joint files speak the controller's axes where the controller's model (else the model) maps them
+    axes = nominal if nominal is not None and axis_map(nominal) is not None else model
+    space = resolve_joint_space(axes, args.joint_space)
     if not args.cartesian:
         if nominal.n_joints != model.n_joints:
             raise InputError(f"--nominal {args.nominal}: {nominal.n_joints} joints, --model has {model.n_joints}")
-        q, _, _ = read_targets(args.targets, nominal, joint_unit=args.joint_unit, length_unit=args.length_unit)
-        res = compensate(model, nominal, q, **opts)
+        q, _, _ = read_targets(args.targets, in_space(axes, space), joint_unit=args.joint_unit,
+                               length_unit=args.length_unit)
+        res = compensate(model, nominal, model_joints(axes, q, space), **opts)
     else:
-        q, target, orient = read_targets(args.targets, model, cartesian=True, joint_unit=args.joint_unit,
+        q, target, orient = read_targets(args.targets, in_space(axes, space), cartesian=True, joint_unit=args.joint_unit,
                                          length_unit=args.length_unit, angle_unit=args.angle_unit)
+        q = None if q is None else model_joints(axes, q, space)
         if q is None:
             q = np.broadcast_to(_start(args, model), (len(target), model.n_joints)).copy()
         res = solve_with_restarts(model, target, q, args.restarts, args.seed, orientation=orient, **opts)
@@ -117,10 +123,11 @@ def cmd_compensate(args):
     jf = np.array([1.0 / (ANGLE_UNITS[args.joint_unit] if t is JointType.REVOLUTE else LENGTH_UNITS[args.length_unit])
                    for t in model.joint_types])
     buf = io.StringIO()
-    buf.write(",".join(list(model.joint_names) + ["position_error_mm", "angle_error_deg", "status",
-                                                  "iterations", "condition"]) + "\n")
+    buf.write(",".join(list(axis_names(axes, space)) + ["position_error_mm", "angle_error_deg", "status",
+                                                         "iterations", "condition"]) + "\n")
+    q_out = file_joints(axes, res.q, space)
     for k in range(len(res.q)):
-        cells = [repr(float(v)) for v in res.q[k] * jf]
+        cells = [repr(float(v)) for v in q_out[k] * jf]
         cells += [f"{res.position_error[k] * 1e3:.3e}", f"{math.degrees(res.angle_error[k]):.3e}",
                   res.status[k], str(int(res.iterations[k])), f"{res.condition[k]:.3g}"]
         buf.write(",".join(cells) + "\n")

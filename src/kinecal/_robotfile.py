@@ -9,12 +9,13 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from ._axes import KEY as AXES_KEY, axis_map, axis_map_from_dict, dict_from_axis_map, with_axis_map
 from ._errors import InputError
 from ._model import (AXES, Convention, Element, JointType, Motion, Robot, _suggest, dh_robot,
                      dh_rows, frame_elements, FRAME_PARAMS)
 
 TOP_KEYS = ("name", "convention", "joints", "base", "tool", "calibration", "elements", "source",
-            "meta")
+            "meta", AXES_KEY)
 JOINT_KEYS = ("theta", "d", "a", "alpha", "beta", "type", "limits", "name")
 CHAIN_JOINT_KEYS = ("name", "type", "limits")
 ELEMENT_KEYS = ("name", "motion", "axis", "value", "joint")
@@ -74,7 +75,14 @@ def _joint_name(value, earlier, where):
 
 
 def robot_from_dict(data, source="robot file") -> Robot:
-    """A robot from the parsed YAML mapping of INTERFACE.md."""
+    """A robot from the parsed YAML mapping of INTERFACE.md (with its controller axes, if any)."""
+    robot = _robot_from_dict(data, source)
+    if data.get(AXES_KEY) is not None:
+        robot = with_axis_map(robot, axis_map_from_dict(data[AXES_KEY], robot.n_joints, f"{source}: {AXES_KEY}"))
+    return robot
+
+
+def _robot_from_dict(data, source):
     _check_keys(data, TOP_KEYS, source)
     conv = data.get("convention", "standard")
     try:
@@ -194,6 +202,8 @@ def dict_from_robot(robot: Robot, calibration=None) -> dict:
         out["joints"] = joints
     out["base"] = _frame_dict(robot, "base")
     out["tool"] = _frame_dict(robot, "tool")
+    if axis_map(robot) is not None:
+        out[AXES_KEY] = dict_from_axis_map(axis_map(robot))
     if calibration is not None:
         out["calibration"] = calibration
     return out

@@ -1,5 +1,12 @@
 """Built-in robots, each with its source.
 
+Controller axes (``kinecal._axes``): the KUKA, ABB and Fanuc arms carry the map from their
+controller's axes to the DH joints, derived (``tests/test_shop_axes.py`` checks it) by
+matching the DH chain's forward kinematics to the ROS-Industrial support package's URDF of
+the arm, whose joint values are the controller's axes (A1..A6 of a KRC, the IRC5's axes 1-6;
+for a Fanuc, the URDF's third joint is the driver's ``J3 + J23_factor * J2`` with
+``J23_factor = 1``, ``fanuc_driver`` ``linkage_transform``).
+
 Universal Robots: the vendor's published DH parameters ("DH parameters for calculations of
 kinematics and dynamics", universal-robots.com), which `ur_description`'s
 `config/<type>/default_kinematics.yaml` encodes in another layout (checked in the tests
@@ -15,6 +22,7 @@ import re
 
 import numpy as np
 
+from ._axes import AxisMap, with_axis_map
 from ._model import dh_robot
 
 PI = math.pi
@@ -72,11 +80,24 @@ def _puma560():
 
 
 def _kuka_kr6():
-    # KUKA KR 6 R900 sixx (KR AGILUS): d1 0.400, a1 0.025, a2 0.455, a3 0.035, d4 0.420, d6 0.080
-    return _table("kuka-kr6-r900", a=[0.025, 0.455, 0.035, 0, 0, 0], d=[0.400, 0, 0, 0.420, 0, 0.080],
-                  alpha=[-H, 0, -H, H, -H, 0], theta=[0, -H, 0, 0, 0, 0],
-                  limits_deg=[[-170, 170], [-190, 45], [-120, 156], [-185, 185], [-120, 120], [-350, 350]],
-                  source="KUKA KR 6 R900 sixx data sheet dimensions, standard DH")
+    # KUKA KR 6 R900 sixx (KR AGILUS): d1 0.400, a1 0.025, a2 0.455, a3 0.035, d4 0.420, d6 0.080.
+    # Joint limits: the data sheet's axis ranges (A1 +-170, A2 -190..45, A3 -120..156, A4 +-185,
+    # A5 +-120, A6 +-350 deg) through the controller map below.
+    amap = AxisMap(("A1", "A2", "A3", "A4", "A5", "A6"), [-1, 1, 1, -1, 1, -1], [0, H, -H, 0, 0, 0], np.eye(6),
+                   "ROS-Industrial kuka_experimental, kuka_kr6_support/urdf/kr6r900sixx_macro.xacro "
+                   "(joint_a1..a6 = the KRC's A1..A6)")
+    axis_deg = np.array([[-170, 170], [-190, 45], [-120, 156], [-185, 185], [-120, 120], [-350, 350]])
+    robot = _table("kuka-kr6-r900", a=[0.025, 0.455, 0.035, 0, 0, 0], d=[0.400, 0, 0, 0.420, 0, 0.080],
+                   alpha=[-H, 0, -H, H, -H, 0], theta=[0, -H, 0, 0, 0, 0],
+                   limits_deg=_model_limits_deg(amap, axis_deg),
+                   source="KUKA KR 6 R900 sixx data sheet dimensions, standard DH")
+    return with_axis_map(robot, amap)
+
+
+def _model_limits_deg(amap, axis_deg):
+    """Model joint limits (deg) of an uncoupled map from the controller's axis ranges (deg)."""
+    ends = np.degrees(amap.model_from_controller(np.radians(np.asarray(axis_deg, dtype=float)).T)).T
+    return np.sort(ends, axis=1)
 
 
 def _kuka_iiwa14():
@@ -89,10 +110,36 @@ def _kuka_iiwa14():
 
 
 def _abb_irb140():
-    return _table("abb-irb140", a=[0.070, 0.360, 0, 0, 0, 0], d=[0.352, 0, 0, 0.380, 0, 0.065],
-                  alpha=[-H, 0, -H, H, -H, 0], theta=[0, -H, 0, 0, 0, PI],
-                  limits_deg=[[-180, 180], [-90, 110], [-230, 50], [-200, 200], [-115, 115], [-400, 400]],
-                  source="ABB IRB 140 product specification; Corke, Robotics Toolbox IRB140")
+    amap = AxisMap(tuple(f"J{i}" for i in range(1, 7)), [1] * 6, [0] * 6, np.eye(6),
+                   "ABB axes 1-6 as joint_1..joint_6 of a ROS-Industrial-layout abb_irb140_support "
+                   "irb140_macro.xacro (github.com/Yifei1988/abb_ros-i_integration; axes z, y, y, x, y, x): "
+                   "the DH joints are the controller's")
+    robot = _table("abb-irb140", a=[0.070, 0.360, 0, 0, 0, 0], d=[0.352, 0, 0, 0.380, 0, 0.065],
+                   alpha=[-H, 0, -H, H, -H, 0], theta=[0, -H, 0, 0, 0, PI],
+                   limits_deg=[[-180, 180], [-90, 110], [-230, 50], [-200, 200], [-115, 115], [-400, 400]],
+                   source="ABB IRB 140 product specification; Corke, Robotics Toolbox IRB140")
+    return with_axis_map(robot, amap)
+
+
+def _fanuc_m10ia():
+    # FANUC M-10iA: the ROS-Industrial fanuc_m10ia_support OPW parameters (a1 0.15, a2 -0.20,
+    # c1 0.45, c2 0.60, c3 0.64, c4 0.10) as standard DH. The controller's J3 is read against
+    # the horizon: the URDF's third joint is J3 + J2 (fanuc_driver linkage_transform, J23_factor 1
+    # for the M-10iA), and the DH joints turn as the URDF's with signs (1, 1, -1, -1, -1, -1).
+    sign = np.array([1, 1, -1, -1, -1, -1])
+    K = np.eye(6)
+    K[2, 1] = 1.0  # urdf q3 = J3 + J2
+    amap = AxisMap(tuple(f"J{i}" for i in range(1, 7)), sign, [0] * 6, np.diag(sign) @ K @ np.diag(sign),
+                   "ROS-Industrial fanuc: fanuc_m10ia_support urdf/m10ia_macro.xacro and "
+                   "config/opw_parameters_m10ia.yaml, J23_factor 1 (robot_interface_streaming_m10ia.launch, "
+                   "fanuc_driver linkage_transform)")
+    # limits of the URDF's joints (rad), with the DH signs
+    urdf = np.array([[-3.14, 3.14], [-1.57, 2.79], [-3.14, 4.61], [-3.31, 3.31], [-3.31, 3.31], [-6.28, 6.28]])
+    lim = np.sort(urdf * sign[:, None], axis=1)
+    robot = _table("fanuc-m10ia", a=[0.15, 0.60, 0.20, 0, 0, 0], d=[0.45, 0, 0, 0.64, 0, 0.10],
+                   alpha=[-H, 0, -H, H, -H, 0], theta=[0, -H, 0, 0, 0, 0], limits_deg=np.degrees(lim),
+                   source="FANUC M-10iA, ROS-Industrial fanuc_m10ia_support (OPW parameters, URDF), standard DH")
+    return with_axis_map(robot, amap)
 
 
 BUILTIN = {
@@ -103,6 +150,7 @@ BUILTIN = {
     "kuka-kr6-r900": _kuka_kr6,
     "kuka-iiwa14": _kuka_iiwa14,
     "abb-irb140": _abb_irb140,
+    "fanuc-m10ia": _fanuc_m10ia,
 }
 
 
