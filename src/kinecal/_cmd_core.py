@@ -717,7 +717,7 @@ def register(sub):
     p.add_argument("--noise-deg", type=float, default=0.01, metavar="DEG",
                    help="with --orientation: orientation noise sigma per axis in deg (default 0.01)")
     p.add_argument("--outliers", type=int, default=0, metavar="K",
-                   help="K rows (at random) get an extra error of --outlier-mm in a random direction")
+                   help="K rows (at random) get an extra error of --outlier-mm in a random direction (default 0)")
     p.add_argument("--outlier-mm", type=float, default=5.0, metavar="MM",
                    help="size of the outliers' extra error in mm (default 5)")
     p.add_argument("--seed", type=int, metavar="S", help="random seed (default: a fresh one, printed)")

@@ -160,46 +160,49 @@ def _start(args, robot):
 
 
 def register(sub):
-    from ._cmd_core import add_data_args, add_robot_args
+    from ._cmd_core import ROBOT_HELP, add_data_args, add_robot_args, add_urdf_args
     p = sub.add_parser("import-ur", help="a Universal Robots controller's calibration as a robot file")
     p.add_argument("calibration", metavar="CALIBRATION.conf", help="calibration.conf ([mounting] deltas)")
     p.add_argument("--urcontrol", required=True, metavar="URCONTROL.conf", help="urcontrol.conf ([DH])")
-    p.add_argument("--out", required=True, metavar="ROBOT.yaml")
-    p.add_argument("--name", default="ur", help="the robot's name in the file")
-    p.add_argument("--json", action="store_true")
+    p.add_argument("--out", required=True, metavar="ROBOT.yaml", help="robot file (YAML) to write")
+    p.add_argument("--name", default="ur", help="the robot's name in the file (default ur)")
+    p.add_argument("--json", action="store_true", help="print a JSON summary on stdout")
     p.set_defaults(func=cmd_import_ur)
 
     p = sub.add_parser("export", help="write a robot as ur_description kinematics, URDF or UR [mounting]")
-    p.add_argument("robot_file", metavar="ROBOT")
-    p.add_argument("--format", required=True, choices=("ur-kinematics", "urdf", "ur-calibration"))
-    p.add_argument("--out", required=True, metavar="FILE")
+    p.add_argument("robot_file", metavar="ROBOT", help=ROBOT_HELP)
+    p.add_argument("--format", required=True, choices=("ur-kinematics", "urdf", "ur-calibration"),
+                   help="ur_description kinematics YAML, URDF, or calibration.conf [mounting] deltas")
+    p.add_argument("--out", required=True, metavar="FILE", help="the file to write")
     p.add_argument("--nominal", metavar="NOMINAL",
                    help="ur-calibration: the nominal DH (urcontrol.conf, or a robot such as ur5e)")
-    p.add_argument("--tip")
-    p.add_argument("--root")
+    add_urdf_args(p)
     p.set_defaults(func=cmd_export)
 
     p = sub.add_parser("compensate", help="corrected joints for a calibrated model")
     p.add_argument("targets", metavar="JOINTS.csv", help="joint targets (q1..qn), or poses with --cartesian")
     add_robot_args(p, "--model")
     p.add_argument("--nominal", metavar="NOMINAL", help="the controller's model (joint targets)")
-    p.add_argument("--out", required=True, metavar="CORRECTED.csv")
+    p.add_argument("--out", required=True, metavar="CORRECTED.csv", help="corrected joints (CSV) to write")
     p.add_argument("--cartesian", action="store_true",
                    help="targets are poses x y z [rx ry rz] (start joints from joint columns, else --start)")
     p.add_argument("--angle-unit", choices=("rad", "deg"), default="rad",
                    help="--cartesian: unit of the rotation vector's angle (default rad)")
     p.add_argument("--start", metavar="Q1,..,QN", help="--cartesian: start joints (joint unit)")
-    p.add_argument("--restarts", type=int, default=8, help="--cartesian: random restarts per failed row")
-    p.add_argument("--seed", type=int, default=0, help="seed of the restarts")
+    p.add_argument("--restarts", type=int, default=8, help="--cartesian: random restarts per failed row (default 8)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the restarts (default 0)")
     p.add_argument("--nominal-frames", action="store_true",
                    help="use the nominal's base and tool in the model (when the calibration's are "
                         "the measurement set-up's)")
     p.add_argument("--length-scale", type=float, default=0.1, metavar="M",
                    help="weight of orientation against position where not square (default 0.1 m)")
-    p.add_argument("--max-iterations", type=int, default=100)
-    p.add_argument("--tol-mm", type=float, default=1e-6, help="position residual counted as reached")
-    p.add_argument("--tol-deg", type=float, default=1e-7, help="angle residual counted as reached")
+    p.add_argument("--max-iterations", type=int, default=100, metavar="N",
+                   help="solver iterations per row (default 100)")
+    p.add_argument("--tol-mm", type=float, default=1e-6, metavar="X",
+                   help="position residual counted as reached (default 1e-6 mm)")
+    p.add_argument("--tol-deg", type=float, default=1e-7, metavar="Y",
+                   help="angle residual counted as reached (default 1e-7 deg)")
     p.add_argument("--strict", action="store_true", help="exit 1 and write nothing unless every row converges")
-    p.add_argument("--json", action="store_true")
+    p.add_argument("--json", action="store_true", help="print a JSON summary on stdout")
     add_data_args(p)
     p.set_defaults(func=cmd_compensate)
