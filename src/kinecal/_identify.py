@@ -295,6 +295,27 @@ class CalibrationResult:
         e = self.errors_after[self.used_rows] if self.used_rows is not None else self.errors_after
         return float(np.sqrt(np.mean(e ** 2)) * 1e3)
 
+    def __repr__(self) -> str:
+        """A few lines: what was identified, the errors, the warnings; the full data are the
+        attributes (``covariance``, ``std_errors``, ``errors_after`` ...) and ``summary()``."""
+        used = self.used_rows if self.used_rows is not None else slice(None)
+        e = self.errors_after[used] * 1e3
+
+        def names(seq, k=8):
+            seq = list(seq)
+            return ", ".join(seq[:k]) + (f", ... ({len(seq) - k} more)" if len(seq) > k else "")
+        lines = [f"CalibrationResult(success={bool(self.success)}, method={self.method!r}, loss={self.loss!r}, "
+                 f"rows={len(e)}, rank={self.rank}, condition_number={self.condition_number:.3g})",
+                 f"  identified {len(self.identified)}: {names(self.identified)}",
+                 f"  held {len(self.fixed)}: {names(self.fixed)}",
+                 f"  position error after: rms {np.sqrt(np.mean(e ** 2)):.4f} mm, mean {e.mean():.4f} mm, "
+                 f"max {e.max():.4f} mm; outliers {len(self.outliers)}"]
+        lines += [f"  warning: {w if len(w) <= 160 else w[:157] + '...'}" for w in self.warnings[:3]]
+        if len(self.warnings) > 3:
+            lines.append(f"  ... {len(self.warnings) - 3} more warnings (.warnings)")
+        lines.append("  (full data: .robot, .std_errors, .covariance, .correlation, .errors_after, ...; .summary())")
+        return "\n".join(lines)
+
     def predicted_workspace(self, n=1000, seed=0) -> dict:
         """Predicted position uncertainty of the calibrated model over its workspace: the
         covariance carried to ``n`` configurations drawn within the joint limits (``seed``),
