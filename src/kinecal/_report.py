@@ -27,6 +27,7 @@ from ._io import sha256_file
 from ._kinematics import forward_kinematics
 from ._model import Convention, dh_rows
 from ._transforms import rotvec_from_matrix
+from ._validate import warn
 
 MM = 1e3
 DEG = np.degrees(1.0)
@@ -405,6 +406,8 @@ def _pictures(result, holdout, data):
         try:
             png = _plot.png_bytes(draw(_plot.new_axes(pyplot=False)))
         except ImportError as exc:
+            warn(f"the report has no pictures: matplotlib is not installed ({type(exc).__name__}: {exc}); "
+                 "pip install 'kinecal[plot]' adds it; the numbers in the report are complete")
             return [], [f"The pictures could not be drawn ({_e(type(exc).__name__)}: {_e(exc)}); "
                         "install matplotlib (<code>pip install 'kinecal[plot]'</code>). "
                         "The numeric results below are complete."]
