@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-from ._cmd_core import add_joint_space_arg, add_robot_args, load_robot_arg, print_json
+from ._cmd_core import add_joint_space_arg, add_robot_args, load_robot_arg, print_json, progress
 from ._errors import InputError
 
 
@@ -96,10 +96,11 @@ def cmd_plan(args):
             raise InputError("plan --predict FILE takes no --poses, --out or --keep")
         q = read_in_space(args.predict)
         seed = resolve_seed(args.seed)
-        acc = predict_accuracy(robot, q, n_holdout=args.holdout, rng=seed, free=free, fix=fix,
-                               sigma_p=sigma_p, sigma_r=sigma_r, orientation=args.orientation,
-                               constraints=constraints,
-                               candidates=None if args.no_bound else args.candidates)
+        with progress(f"predicting the accuracy of {len(q)} poses"):
+            acc = predict_accuracy(robot, q, n_holdout=args.holdout, rng=seed, free=free, fix=fix,
+                                   sigma_p=sigma_p, sigma_r=sigma_r, orientation=args.orientation,
+                                   constraints=constraints,
+                                   candidates=None if args.no_bound else args.candidates)
         out = {"file": str(args.predict), "n": int(len(q)), "seed": seed,
                "n_parameters": len(acc.identified), "identified": list(acc.identified),
                "unidentifiable": acc.unidentifiable, "log_det": acc.log_det, **acc.observability,
@@ -125,10 +126,11 @@ def cmd_plan(args):
     if args.poses < 1:
         raise InputError(f"--poses: expected a positive number, got {args.poses}")
     keep = read_in_space(args.keep) if args.keep else None
-    res = plan_poses(robot, args.poses, rng=args.seed, candidates=args.candidates, free=free,
-                     fix=fix, orientation=args.orientation, sigma_p=sigma_p, sigma_r=sigma_r,
-                     criterion=args.criterion, keep=keep, constraints=constraints,
-                     n_holdout=args.holdout, refine=not args.no_refine, bound=not args.no_bound)
+    with progress(f"planning {args.poses} poses from {args.candidates} candidates"):
+        res = plan_poses(robot, args.poses, rng=args.seed, candidates=args.candidates, free=free,
+                         fix=fix, orientation=args.orientation, sigma_p=sigma_p, sigma_r=sigma_r,
+                         criterion=args.criterion, keep=keep, constraints=constraints,
+                         n_holdout=args.holdout, refine=not args.no_refine, bound=not args.no_bound)
     write_joints(args.out, in_space(robot, space), file_joints(robot, res.q, space))
     if args.json:
         print_json({**res.summary(), "out": str(args.out)})

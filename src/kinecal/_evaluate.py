@@ -6,6 +6,7 @@ import numpy as np
 
 from ._identify import calibrate, row_errors
 from ._kinematics import identification_jacobian
+from ._progress import report
 
 
 def evaluate(robot, data) -> dict:
@@ -74,7 +75,8 @@ def cross_validate(robot, data, k=5, rng=None, **kwargs) -> dict:
         raise InputError(f"--cv {k}: needs 2 <= K <= the number of rows ({n})")
     folds = np.array_split(rng.permutation(n), k)
     errs, out = [], []
-    for f in folds:
+    for i, f in enumerate(folds):
+        report(i / k, f"fold {i + 1} of {k}")
         train = np.setdiff1d(np.arange(n), f)
         res = calibrate(robot, data.subset(train), **kwargs)
         e, _ = row_errors(res.robot, data.subset(np.sort(f)))

@@ -30,6 +30,7 @@ import numpy as np
 from ._errors import InputError
 from ._identify import identifiability
 from ._kinematics import identification_jacobian, joint_frames
+from ._progress import converged_fraction, report, span
 from ._simulate import random_configurations
 
 DEFAULT_SIGMA_P = 2.5e-5            # m per axis: a laser tracker
@@ -572,8 +573,10 @@ def design_search(U, n, *, U_keep=None, criterion="D", H=None, max_sweeps=3):
         chosen.append(j)
         free[j] = False
         Ainv = _rank_update(Ainv, U[j], +1)
+        report(0.5 * len(chosen) / n)
     exchanges = 0
-    for _ in range(max_sweeps):
+    for sweep in range(max_sweeps):
+        report(0.5 + 0.5 * sweep / max_sweeps)
         M = _information(U_keep, U[chosen], p)
         Ainv, tol, swaps = np.linalg.inv(M), _tolerance(M, criterion, Hc), 0
         for pos in range(n):
@@ -677,6 +680,7 @@ def design_bound(U, n, *, U_keep=None, criterion="D", H=None, rtol=5e-3, max_ite
             best = bound if best is None else max(best, bound)
             gap = (value - best) / value
             step = np.sqrt(d)
+        report(converged_fraction(gap, rtol, it, max_iter))
         if gap <= rtol or it == max_iter:
             break
         w = w * step
@@ -874,6 +878,7 @@ def plan_poses(robot, n, *, rng=None, candidates=10000, free=None, fix=(), orien
     seed = resolve_seed(rng)
     gen = np.random.default_rng(seed)
 
+    report(0.0, "candidates")
     Q, drawn = feasible_configurations(robot, candidates, gen, constraints)
     if len(Q) < n:
         probe = random_configurations(robot, 2000, gen, limits=constraints.joint_limits(robot))
@@ -908,9 +913,11 @@ def plan_poses(robot, n, *, rng=None, candidates=10000, free=None, fix=(), orien
     Js = Jh / scale
     H = np.einsum("hri,hrj->ij", Js, Js) / len(Qh)
 
-    chosen, exchanges = design_search(U, n, U_keep=Uk, criterion=criterion, H=H)
+    with span(0.05, 0.15 if bound else 0.8, "choosing"):
+        chosen, exchanges = design_search(U, n, U_keep=Uk, criterion=criterion, H=H)
     q = Q[chosen]
     moves = 0
+    report(0.15 if bound else 0.8, "refining")
     if refine:
         def U_of(qc):
             return weighted_jacobian(robot, qc, names, sigma_p=sigma_p, sigma_r=sigma_r,
@@ -925,8 +932,10 @@ def plan_poses(robot, n, *, rng=None, candidates=10000, free=None, fix=(), orien
     efficiency = rms_floor = None
     if bound:  # over the candidates and the plan's own poses (refined ones are off the grid)
         Ub = np.concatenate([U, Jd[len(keep):] / scale])
-        floor, rms_floor = _rms_floor(Ub, n, Uk, H)
-        own = floor if criterion == "I" else design_bound(Ub, n, U_keep=Uk, criterion=criterion, H=H)
+        with span(0.2, 0.6 if criterion != "I" else 1.0, "bounding"):
+            floor, rms_floor = _rms_floor(Ub, n, Uk, H)
+        with span(0.6, 1.0, "bounding"):
+            own = floor if criterion == "I" else design_bound(Ub, n, U_keep=Uk, criterion=criterion, H=H)
         efficiency = own.efficiency(value, len(names))
     return PlanResult(q=q, kept=keep, criterion=criterion, value=value,
                       log_det=_criterion_value(M, "D", None),
