@@ -69,11 +69,28 @@ def load_robot_arg(args, value=None):
     return load_robot(value if value is not None else args.robot, tip=args.tip, root=args.root)
 
 
+def add_points_args(p):
+    p.add_argument("--points", metavar="POINTS.txt",
+                   help="the measured points in their own file (label, x, y, z; an instrument's export), "
+                        "joined to DATA's joint rows")
+    p.add_argument("--join", choices=("label", "order"), default="label",
+                   help="--points: pair by DATA's label column (label, name or id) or by row order (default label)")
+    p.add_argument("--delimiter", choices=("comma", "semicolon", "tab", "space"),
+                   help="--points: how its columns are separated (default: told from its first line)")
+
+
 def load_data_arg(args, robot, path):
     from ._axes import in_space, measurements_in_model, resolve_joint_space
     from ._data import read_measurements
     space = resolve_joint_space(robot, getattr(args, "joint_space", None))
-    data = read_measurements(path, in_space(robot, space), length_unit=args.length_unit,
+    text = None
+    if getattr(args, "points", None):
+        from ._points import joined_text, read_points
+        points = read_points(args.points, delimiter=args.delimiter, length_unit=args.length_unit)
+        text, unused = joined_text(path, points, args.join)
+        if unused:
+            warn(f"{args.points}: {len(unused)} points pair with no row of {path} (first: {unused[0]!r})")
+    data = read_measurements(path, in_space(robot, space), length_unit=args.length_unit, text=text,
                              joint_unit=args.joint_unit, columns=parse_columns(getattr(args, "columns", None)))
     return measurements_in_model(robot, data, space)
 
@@ -701,6 +718,7 @@ def register(sub):
     p.add_argument("--report", metavar="HTML", help="also write a self-contained HTML report")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     add_data_args(p)
+    add_points_args(p)
     add_columns_arg(p)
     p.set_defaults(func=cmd_calibrate)
 
@@ -711,6 +729,7 @@ def register(sub):
     p.add_argument("--worst", type=int, metavar="N", help="also list the N rows with the largest errors")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     add_data_args(p)
+    add_points_args(p)
     add_columns_arg(p)
     p.set_defaults(func=cmd_evaluate)
 
