@@ -24,3 +24,36 @@ run calibrate "$DATA/joint-eef-data.csv" --robot ur5e --out "$OUT/ur5e-all-rows.
 run evaluate "$OUT/ur5e-all-rows.yaml" "$DATA/joint-eef-data.csv"
 run import-ur "$DATA/calibration.conf" --urcontrol "$DATA/urcontrol.conf" --out "$OUT/ur5e-factory.yaml"
 run evaluate "$OUT/ur5e-factory.yaml" "$DATA/joint-eef-data.csv"
+# 5. the README's "Next" section, its commands as written, run in the output folder (where
+#    step 3 wrote ur5e-all-rows.yaml) with D the data folder; a command the README shows
+#    refused (an `error:` line under it) must be refused with that line
+PY=${PY:-.venv/bin/python}
+DATA_ABS=$(cd "$DATA" && pwd)
+"$PY" - "$KINECAL" "$DATA_ABS" "$OUT" <<'PYEOF'
+import os, shlex, subprocess, sys
+kinecal, data, out = os.path.abspath(sys.argv[1]), sys.argv[2], sys.argv[3]
+lines = open("README.md", encoding="utf-8").read().split("**Next.**", 1)[1].splitlines()
+steps, i = [], 0
+while i < len(lines):
+    if lines[i].startswith("    kinecal "):
+        cmd = lines[i].strip()
+        while cmd.endswith("\\"):
+            i += 1
+            cmd = cmd[:-1] + " " + lines[i].strip()
+        refusal = lines[i + 1].strip() if i + 1 < len(lines) and lines[i + 1].startswith("    error: ") else None
+        steps.append((cmd, refusal))
+    i += 1
+assert len(steps) >= 5, "the README's Next section has lost its commands"
+for cmd, refusal in steps:
+    print(f"$ {cmd}", flush=True)
+    argv = [kinecal] + shlex.split(cmd.replace("$D", data))[1:]
+    run = subprocess.run(argv, cwd=out, capture_output=True, text=True)
+    sys.stdout.write(run.stdout)
+    sys.stderr.write(run.stderr)
+    if refusal is None:
+        assert run.returncode == 0, f"README Next: `{cmd}` failed ({run.returncode})"
+    else:
+        said = run.stderr.strip().splitlines()[-1].replace(data, "../shared/data/real/ur5e-pendant")
+        assert run.returncode == 2 and said == refusal, f"README Next: `{cmd}` said\n{said}\nnot\n{refusal}"
+    print()
+PYEOF

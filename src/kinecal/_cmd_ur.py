@@ -72,7 +72,7 @@ def cmd_export(args):
                 f"{dev['max_deg']:.4f} deg at the flange (max of {dev['n']} poses, seed {dev['seed']})")
         if dev["max_mm"] >= EXPORT_TOL_MM:
             cmd = recalibrate_command(_calibration_block(args.robot_file), robot, args.format,
-                                      str(Path(args.out).with_suffix("")))
+                                      str(Path(args.robot_file).with_suffix("")))
             how = (f"a model it holds: {cmd}" if cmd else "calibrate again with --fix "
                    + ",".join(FIX_FOR[args.format]))
             raise InputError(f"{what}, not below {EXPORT_TOL_MM} mm; {how} (or --format urdf)")
