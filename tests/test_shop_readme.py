@@ -6,6 +6,7 @@ from pathlib import Path
 
 from kinecal._cli import build_parser, main
 from tests.conftest import REAL
+from tests.test_cli import doc_commands
 
 ROOT = Path(__file__).resolve().parents[1]
 README = (ROOT / "README.md").read_text()
@@ -17,41 +18,29 @@ def _need_data():
     return str(DATA)
 
 
-def _blocks(text, prompt):
-    """``(command, quoted lines)`` of the indented blocks whose lines start with ``prompt``."""
-    lines, out, i = text.splitlines(), [], 0
-    while i < len(lines):
-        if lines[i].startswith("    " + prompt):
-            cmd = lines[i].strip()[len(prompt):]
-            while cmd.endswith("\\"):
-                i += 1
-                cmd = cmd[:-1] + " " + lines[i].strip()
-            quoted = []
-            i += 1
-            while i < len(lines) and lines[i].startswith("    ") and not lines[i].strip().startswith(("$ ", "kinecal ")):
-                quoted.append(" ".join(lines[i].split()))
-                i += 1
-            out.append((cmd, quoted))
-            continue
-        i += 1
-    return out
+def _blocks(text, tmp_path, prompt="$ "):
+    """``(command, quoted lines)`` of the page's indented ``prompt kinecal ...`` blocks (the
+    doc pages' reader, ``tests/test_cli.py``'s ``doc_commands``)."""
+    page = tmp_path / "page.md"
+    page.write_text(text if prompt == "$ " else text.replace("\n    kinecal ", "\n    $ kinecal "))
+    return doc_commands(page)
 
 
 def test_quoted_output_follows_the_order_kinecal_prints_it(tmp_path, capsys, monkeypatch):
     data = _need_data()
     monkeypatch.chdir(tmp_path)
-    for cmd, quoted in _blocks(README.split("**Next.**")[0], "$ "):
+    for cmd, quoted in _blocks(README.split("**Next.**")[0], tmp_path):
         assert main(shlex.split(cmd.replace("$D", data))[1:]) == 0, cmd
         printed = [" ".join(ln.split()) for ln in capsys.readouterr().out.splitlines()]
         at = 0
-        for line in (q for q in quoted if q != "..."):
+        for line in quoted:
             assert line in printed[at:], f"`{cmd}`: {line!r} is not where the README shows it"
             at = printed.index(line, at) + 1
 
 
 def test_next_commands_parse_and_the_quoted_refusal_is_what_export_says(tmp_path, capsys, monkeypatch):
     data = _need_data()
-    steps = _blocks(README.split("**Next.**", 1)[1], "kinecal ")
+    steps = [(c.split(" ", 1)[1], q) for c, q in _blocks(README.split("**Next.**", 1)[1], tmp_path, "kinecal ")]
     assert len(steps) >= 5
     parser = build_parser()
     for cmd, _ in steps:
