@@ -30,7 +30,7 @@ def test_program_read_back_through_the_map_gives_the_planned_model_poses(tmp_pat
     planned, _ = read_joint_table(model_file, r)                 # the plan in model joints
     ctrl_file = _plan(tmp_path, robot)                           # the default: controller axes
     if axis_map(r) is not None:
-        c, _ = read_joint_table(ctrl_file, in_space(r, JointSpace.CONTROLLER))  # columns A1.. / J1..
+        c, _ = read_joint_table(ctrl_file, r)  # q1..qn columns holding the controller's values
         np.testing.assert_allclose(axis_map(r).model_from_controller(c), planned, atol=1e-12)
     out = tmp_path / "poses.txt"
     assert main(["program", str(ctrl_file), "--robot", robot, "--format", fmt, "--out", str(out)]) == 0
@@ -87,7 +87,7 @@ def test_compensate_reads_and_writes_controller_axes(tmp_path, capsys):
     out = tmp_path / "out.csv"
     assert main(["compensate", str(targets), "--model", str(tmp_path / "cal.yaml"), "--nominal", "kuka-kr6-r900",
                  "--out", str(out)]) == 0
-    assert out.read_text().startswith("A1,A2,A3,A4,A5,A6,")
+    assert out.read_text().startswith("q1,q2,q3,q4,q5,q6,")  # INTERFACE.md's columns, the controller's values
     corrected, _ = read_joint_table(out, in_space(nominal, JointSpace.CONTROLLER))
     qm = axis_map(nominal).model_from_controller(corrected)
     T_want = kinecal.forward_kinematics(nominal, q)
@@ -99,7 +99,7 @@ def test_simulate_then_calibrate_speak_controller_axes(tmp_path, capsys):
     data = tmp_path / "d.csv"
     assert main(["simulate", "--robot", "fanuc-m10ia", "--perturb-mm", "0.3", "--poses", "40", "--seed", "1",
                  "--out", str(data)]) == 0
-    assert data.read_text().startswith("J1,J2,J3,J4,J5,J6,x,y,z")
+    assert data.read_text().startswith("q1,q2,q3,q4,q5,q6,x,y,z")
     capsys.readouterr()
     assert main(["calibrate", str(data), "--robot", "fanuc-m10ia", "--out", str(tmp_path / "c.yaml"),
                  "--fix", "base,tool", "--json"]) == 0

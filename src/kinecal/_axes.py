@@ -164,7 +164,7 @@ def measurements_in_model(robot: Robot, data, space: JointSpace):
 
 def measurements_in_space(robot: Robot, data, space: JointSpace):
     """Measurements of model joints with their joints as a file in ``space`` holds them."""
-    return dataclasses.replace(data, q=file_joints(robot, data.q, space), joint_names=axis_names(robot, space))
+    return dataclasses.replace(data, q=file_joints(robot, data.q, space))
 
 
 def model_joints(robot: Robot, values, space: JointSpace) -> np.ndarray:
@@ -181,12 +181,6 @@ def file_joints(robot: Robot, q, space: JointSpace) -> np.ndarray:
     if space is JointSpace.MODEL or amap is None:
         return np.asarray(q, dtype=float)
     return amap.controller_from_model(q)
-
-
-def axis_names(robot: Robot, space: JointSpace) -> tuple:
-    """Column names of joint values in ``space``: the model's joint names, or the controller's axes."""
-    amap = axis_map(robot)
-    return amap.names if space is JointSpace.CONTROLLER and amap is not None else tuple(robot.joint_names)
 
 
 def axis_map_lines(robot: Robot) -> list:
@@ -231,11 +225,13 @@ def controller_limits(robot: Robot) -> np.ndarray:
 
 
 def in_space(robot: Robot, space: JointSpace, names=None) -> Robot:
-    """The robot as a file in ``space`` sees it: joint columns ``names`` (default the model's
-    names, or the controller's axes in controller space; a file's ``q1..qn`` columns stand for
-    either) and limits in that space."""
+    """The robot as a file in ``space`` is read with: joint columns ``names`` (default, in
+    controller space, the controller's axis names; a file's ``q1..qn`` columns stand for them)
+    and limits in that space. Files are written with the model's joint names (``q1..qn``,
+    INTERFACE.md) whatever the space."""
     if space is JointSpace.MODEL or axis_map(robot) is None:
         return robot
-    names = tuple(names) if names is not None else axis_names(robot, space)
+    amap = axis_map(robot)
+    names = tuple(names) if names is not None else amap.names
     return dataclasses.replace(robot, joint_names=names, limits=controller_limits(robot), _compiled=None)
 

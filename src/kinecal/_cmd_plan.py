@@ -131,7 +131,7 @@ def cmd_plan(args):
                          fix=fix, orientation=args.orientation, sigma_p=sigma_p, sigma_r=sigma_r,
                          criterion=args.criterion, keep=keep, constraints=constraints,
                          n_holdout=args.holdout, refine=not args.no_refine, bound=not args.no_bound)
-    write_joints(args.out, in_space(robot, space), file_joints(robot, res.q, space))
+    write_joints(args.out, robot, file_joints(robot, res.q, space))  # q1..qn columns (INTERFACE.md)
     if args.json:
         print_json({**res.summary(), "out": str(args.out)})
     else:

@@ -86,7 +86,7 @@ def cmd_export(args):
 
 
 def cmd_compensate(args):
-    from ._axes import axis_map, axis_names, file_joints, in_space, model_joints, resolve_joint_space
+    from ._axes import axis_map, file_joints, in_space, model_joints, resolve_joint_space
     from ._cmd_core import load_robot_arg
     from ._compensate import compensate, read_targets, solve_with_restarts
     from ._data import ANGLE_UNITS, LENGTH_UNITS
@@ -123,8 +123,8 @@ def cmd_compensate(args):
     jf = np.array([1.0 / (ANGLE_UNITS[args.joint_unit] if t is JointType.REVOLUTE else LENGTH_UNITS[args.length_unit])
                    for t in model.joint_types])
     buf = io.StringIO()
-    buf.write(",".join(list(axis_names(axes, space)) + ["position_error_mm", "angle_error_deg", "status",
-                                                         "iterations", "condition"]) + "\n")
+    buf.write(",".join(list(model.joint_names) + ["position_error_mm", "angle_error_deg", "status",
+                                                  "iterations", "condition"]) + "\n")
     q_out = file_joints(axes, res.q, space)
     for k in range(len(res.q)):
         cells = [repr(float(v)) for v in q_out[k] * jf]
