@@ -36,6 +36,13 @@ def add_data_args(p):
     p.add_argument("--joint-unit", choices=("rad", "deg"), default="rad",
                    help="unit of revolute joint values in the CSV where a header names none "
                         "(default rad)")
+    add_joint_space_arg(p)
+
+
+def add_joint_space_arg(p):
+    p.add_argument("--joint-space", choices=("model", "controller"),
+                   help="joint values in files are the model's joints or the controller's axes "
+                        "(default controller where the robot declares controller_axes, else model)")
 
 
 def add_columns_arg(p):
@@ -88,10 +95,30 @@ def load_robot_arg(args, value=None):
     return load_robot(value if value is not None else args.robot, tip=args.tip, root=args.root)
 
 
+def add_points_args(p):
+    p.add_argument("--points", metavar="POINTS.txt",
+                   help="the measured points in their own file (label, x, y, z; an instrument's export), "
+                        "joined to DATA's joint rows")
+    p.add_argument("--join", choices=("label", "order"), default="label",
+                   help="--points: pair by DATA's label column (label, name or id) or by row order (default label)")
+    p.add_argument("--delimiter", choices=("comma", "semicolon", "tab", "space"),
+                   help="--points: how its columns are separated (default: told from its first line)")
+
+
 def load_data_arg(args, robot, path):
+    from ._axes import in_space, measurements_in_model, resolve_joint_space
     from ._data import read_measurements
-    return read_measurements(path, robot, length_unit=args.length_unit, joint_unit=args.joint_unit,
-                             columns=parse_columns(getattr(args, "columns", None)))
+    space = resolve_joint_space(robot, getattr(args, "joint_space", None))
+    text = None
+    if getattr(args, "points", None):
+        from ._points import joined_text, read_points
+        points = read_points(args.points, delimiter=args.delimiter, length_unit=args.length_unit)
+        text, unused = joined_text(path, points, args.join)
+        if unused:
+            warn(f"{args.points}: {len(unused)} points pair with no row of {path} (first: {unused[0]!r})")
+    data = read_measurements(path, in_space(robot, space), length_unit=args.length_unit, text=text,
+                             joint_unit=args.joint_unit, columns=parse_columns(getattr(args, "columns", None)))
+    return measurements_in_model(robot, data, space)
 
 
 def _jsonable(obj):
@@ -189,10 +216,13 @@ def resolve_seed(seed):
 
 # -- progress -----------------------------------------------------------------------------------
 class progress:
-    """A ticking ``message ... 3 s`` line on stderr for work that takes more than ``delay``.
+    """A ticking ``message ... 3 s`` line on stderr for work that takes more than ``delay``;
+    where the work reports how far it has come (:mod:`kinecal._progress`), the line shows
+    the step, the percentage and the time left (``planning: bounding 42% ... 31 s, about
+    40 s left``).
 
-    Shown only where stderr is a terminal (logs and pipes stay clean); the line is erased
-    when the work ends.
+    Shown only where stderr is a terminal (logs, pipes and ``--json`` stdout stay clean); the
+    line is erased when the work ends.
     """
 
     def __init__(self, message, stream=None, delay=1.0, interval=0.5):
@@ -200,8 +230,11 @@ class progress:
         self.stream = stream if stream is not None else sys.stderr
         self.delay, self.interval = delay, interval
         self.shown = False
+        self.fraction, self.stage = None, ""
+        self._width = 0
         self._stop = threading.Event()
         self._thread = None
+        self._listen = None
 
     def _tty(self):
         try:
@@ -209,29 +242,49 @@ class progress:
         except (AttributeError, ValueError):
             return False
 
+    def _hear(self, fraction, stage):
+        self.fraction, self.stage = fraction, stage
+
+    def line(self, elapsed) -> str:
+        """The text of the line after ``elapsed`` seconds."""
+        f = self.fraction
+        if f is None:
+            return f"{self.message} ... {elapsed:.0f} s"
+        text = f"{self.message}: {self.stage + ' ' if self.stage else ''}{100 * f:.0f}% ... {elapsed:.0f} s"
+        if 0.02 <= f < 1.0:
+            text += f", about {elapsed * (1 - f) / f:.0f} s left"
+        return text
+
     def _run(self):
         t0 = time.perf_counter()
         if self._stop.wait(self.delay):
             return
         while True:
-            self.stream.write(f"\r{self.message} ... {time.perf_counter() - t0:.0f} s ")
+            text = self.line(time.perf_counter() - t0)
+            self.stream.write("\r" + text.ljust(self._width) + " ")
             self.stream.flush()
+            self._width = max(self._width, len(text))
             self.shown = True
             if self._stop.wait(self.interval):
                 return
 
     def __enter__(self):
         if self._tty():
+            from ._progress import listening
+            self._listen = listening(self._hear)
+            self._listen.__enter__()
             self._thread = threading.Thread(target=self._run, daemon=True)
             self._thread.start()
         return self
 
     def __exit__(self, *exc):
         self._stop.set()
+        if self._listen is not None:
+            self._listen.__exit__(*exc)
         if self._thread is not None:
             self._thread.join()
             if self.shown:
-                self.stream.write("\r" + " " * (len(self.message) + 16) + "\r")
+                self.stream.write("\r" + " " * (self._width + 2) + "\r")
                 self.stream.flush()
         return False
 
@@ -516,9 +569,11 @@ def cmd_simulate(args):
         perturbation = {"length_sigma_mm": args.perturb_mm, "angle_sigma_deg": deg}
     else:
         actual, perturbation = robot, None
+    from ._axes import in_space, measurements_in_space, model_joints, resolve_joint_space
+    space = resolve_joint_space(robot, args.joint_space)
     if args.joints:
         from ._plan import read_joints  # warns on joints outside the limits, degrees as radians
-        q = read_joints(args.joints, robot, joint_unit=args.joint_unit)
+        q = model_joints(robot, read_joints(args.joints, in_space(robot, space), joint_unit=args.joint_unit), space)
     else:
         q = random_configurations(robot, args.poses, rng)
     n_poses = len(q)
@@ -538,7 +593,7 @@ def cmd_simulate(args):
     texts = {meta_path: dumps_json(meta)}  # every file's text first: a failure writes nothing
     if args.save_actual:
         texts[args.save_actual] = robot_file_text(actual, args.save_actual)
-    write_measurements(args.out, data)
+    write_measurements(args.out, measurements_in_space(robot, data, space))
     for path, text in texts.items():
         write_atomic(path, text)
     commit_outputs()  # the CSV, its .json and the actual robot together
@@ -596,7 +651,8 @@ def robot_table(robot) -> str:
         xyz = " ".join(_num(v[k] * 1e3) for k in ("x", "y", "z"))
         rpy = " ".join(_num(math.degrees(v[k])) for k in ("roll", "pitch", "yaw"))
         lines.append(f"{prefix}: xyz [mm] {xyz}   rpy [deg] {rpy}")
-    return "\n".join(lines)
+    from ._axes import axis_map_lines
+    return "\n".join(lines + axis_map_lines(robot))
 
 
 def cmd_show(args):
@@ -696,6 +752,7 @@ def register(sub):
     p.add_argument("--report", metavar="HTML", help="also write a self-contained HTML report")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     add_data_args(p)
+    add_points_args(p)
     add_columns_arg(p)
     p.set_defaults(func=cmd_calibrate)
 
@@ -706,6 +763,7 @@ def register(sub):
     p.add_argument("--worst", type=int, metavar="N", help="also list the N rows with the largest errors")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     add_data_args(p)
+    add_points_args(p)
     add_columns_arg(p)
     p.set_defaults(func=cmd_evaluate)
 
@@ -730,6 +788,7 @@ def register(sub):
                             "e.g. a `kinecal plan` output; SI, or --joint-unit)")
     p.add_argument("--joint-unit", choices=("rad", "deg"), default="rad",
                    help="unit of revolute joints in --joints without a unit in the header (default rad)")
+    add_joint_space_arg(p)
     p.add_argument("--out", required=True, metavar="DATA.csv", help="measurement CSV to write")
     p.add_argument("--noise-mm", type=float, default=0.02, metavar="MM",
                    help="position noise sigma per axis in mm (default 0.02)")
@@ -737,7 +796,7 @@ def register(sub):
     p.add_argument("--noise-deg", type=float, default=0.01, metavar="DEG",
                    help="with --orientation: orientation noise sigma per axis in deg (default 0.01)")
     p.add_argument("--outliers", type=int, default=0, metavar="K",
-                   help="K rows (at random) get an extra error of --outlier-mm in a random direction")
+                   help="K rows (at random) get an extra error of --outlier-mm in a random direction (default 0)")
     p.add_argument("--outlier-mm", type=float, default=5.0, metavar="MM",
                    help="size of the outliers' extra error in mm (default 5)")
     p.add_argument("--seed", type=int, metavar="S", help="random seed (default: a fresh one, printed)")

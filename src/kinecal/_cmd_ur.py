@@ -9,7 +9,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ._cmd_core import add_data_args, add_robot_args, check_output, load_robot_arg, print_json
+from ._cmd_core import (ROBOT_HELP, add_data_args, add_robot_args, add_urdf_args, check_output,
+                        load_robot_arg, print_json, warn)
 from ._errors import ComputationError, InputError
 from ._io import commit_outputs, write_atomic
 
@@ -44,15 +45,44 @@ def _load_nominal(value, args):
     return load_robot_arg(args, value)
 
 
+def _calibration_block(path):
+    """The ``calibration:`` block of a robot file, or None (a built-in, a URDF, none written)."""
+    from pathlib import Path
+    from ._io import read_text
+    from ._robotfile import parse_yaml
+    p = Path(path)
+    if not p.is_file() or p.suffix.lower() == ".urdf":
+        return None
+    data = parse_yaml(path, read_text(p))
+    return data.get("calibration") if isinstance(data, dict) else None
+
+
 def cmd_export(args):
     from ._export import export_text
+    from ._export_fit import EXPORT_TOL_MM, FIX_FOR, flange_deviation, recalibrate_command, representable
     suffix = Path(args.out).suffix.lower()
     if (suffix == ".urdf") != (args.format == "urdf") and suffix in (".urdf", ".yaml", ".yml"):
         raise InputError(f"{args.out}: the name says {suffix[1:].upper()} but --format is {args.format}; "
                          "give a name that matches the format")
     check_output(args.out, (args.robot_file, args.nominal))
     robot = load_robot_arg(args, args.robot_file)
-    text = export_text(robot, args.format, nominal=_load_nominal(args.nominal, args))
+    nominal = _load_nominal(args.nominal, args)
+    near = representable(robot, args.format, nominal)
+    if near is not robot:
+        dev = flange_deviation(robot, near)
+        held = "tool" if args.format == "ur-kinematics" else "base and tool"
+        what = (f"{args.robot_file}: {args.format} cannot hold its {held}: {dev['max_mm']:.4f} mm, "
+                f"{dev['max_deg']:.4f} deg at the flange (max of {dev['n']} poses, seed {dev['seed']})")
+        if dev["max_mm"] >= EXPORT_TOL_MM:
+            cmd = recalibrate_command(_calibration_block(args.robot_file), robot, args.format,
+                                      str(Path(args.robot_file).with_suffix("")))
+            how = (f"a model it holds: {cmd}" if cmd else "calibrate again with --fix "
+                   + ",".join(FIX_FOR[args.format]))
+            raise InputError(f"{what}, not below {EXPORT_TOL_MM} mm; {how} (or --format urdf)")
+        if dev["max_mm"] > 1e-9:
+            warn(f"{what}; written without it")
+        robot = near
+    text = export_text(robot, args.format, nominal=nominal)
     write_atomic(args.out, text)
     commit_outputs()
     print(f"wrote {args.out} ({args.format})")
@@ -60,6 +90,7 @@ def cmd_export(args):
 
 
 def cmd_compensate(args):
+    from ._axes import axis_map, file_joints, in_space, model_joints, resolve_joint_space
     from ._compensate import compensate, read_targets, solve_with_restarts
     from ._data import ANGLE_UNITS, LENGTH_UNITS
     from ._model import JointType
@@ -72,14 +103,19 @@ def cmd_compensate(args):
         model = model.with_frame("base", nominal.frame("base")).with_frame("tool", nominal.frame("tool"))
     opts = dict(length_scale=args.length_scale, max_iterations=args.max_iterations,
                 tol_position=args.tol_mm * 1e-3, tol_angle=math.radians(args.tol_deg))
+    # joint files speak the controller's axes where the controller's model (else the model) maps them
+    axes = nominal if nominal is not None and axis_map(nominal) is not None else model
+    space = resolve_joint_space(axes, args.joint_space)
     if not args.cartesian:
         if nominal.n_joints != model.n_joints:
             raise InputError(f"--nominal {args.nominal}: {nominal.n_joints} joints, --model has {model.n_joints}")
-        q, _, _ = read_targets(args.targets, nominal, joint_unit=args.joint_unit, length_unit=args.length_unit)
-        res = compensate(model, nominal, q, **opts)
+        q, _, _ = read_targets(args.targets, in_space(axes, space), joint_unit=args.joint_unit,
+                               length_unit=args.length_unit)
+        res = compensate(model, nominal, model_joints(axes, q, space), **opts)
     else:
-        q, target, orient = read_targets(args.targets, model, cartesian=True, joint_unit=args.joint_unit,
+        q, target, orient = read_targets(args.targets, in_space(axes, space), cartesian=True, joint_unit=args.joint_unit,
                                          length_unit=args.length_unit, angle_unit=args.angle_unit)
+        q = None if q is None else model_joints(axes, q, space)
         if q is None:
             q = np.broadcast_to(_start(args, model), (len(target), model.n_joints)).copy()
         res = solve_with_restarts(model, target, q, args.restarts, args.seed, orientation=orient, **opts)
@@ -92,8 +128,9 @@ def cmd_compensate(args):
     buf = io.StringIO()
     buf.write(",".join(list(model.joint_names) + ["position_error_mm", "angle_error_deg", "status",
                                                   "iterations", "condition"]) + "\n")
+    q_out = file_joints(axes, res.q, space)
     for k in range(len(res.q)):
-        cells = [repr(float(v)) for v in res.q[k] * jf]
+        cells = [repr(float(v)) for v in q_out[k] * jf]
         cells += [f"{res.position_error[k] * 1e3:.3e}", f"{math.degrees(res.angle_error[k]):.3e}",
                   res.status[k], str(int(res.iterations[k])), f"{res.condition[k]:.3g}"]
         buf.write(",".join(cells) + "\n")
@@ -131,41 +168,44 @@ def register(sub):
     p.add_argument("--urcontrol", required=True, metavar="URCONTROL.conf", help="urcontrol.conf ([DH])")
     p.add_argument("--out", required=True, metavar="ROBOT.yaml",
                    help="robot file to write (a URDF where it ends in .urdf)")
-    p.add_argument("--name", default="ur", help="the robot's name in the file")
-    p.add_argument("--json", action="store_true")
+    p.add_argument("--name", default="ur", help="the robot's name in the file (default ur)")
+    p.add_argument("--json", action="store_true", help="print a JSON summary on stdout")
     p.set_defaults(func=cmd_import_ur)
 
     p = sub.add_parser("export", help="write a robot as ur_description kinematics, URDF or UR [mounting]")
-    p.add_argument("robot_file", metavar="ROBOT")
-    p.add_argument("--format", required=True, choices=("ur-kinematics", "urdf", "ur-calibration"))
-    p.add_argument("--out", required=True, metavar="FILE")
+    p.add_argument("robot_file", metavar="ROBOT", help=ROBOT_HELP)
+    p.add_argument("--format", required=True, choices=("ur-kinematics", "urdf", "ur-calibration"),
+                   help="ur_description kinematics YAML, URDF, or calibration.conf [mounting] deltas")
+    p.add_argument("--out", required=True, metavar="FILE", help="the file to write")
     p.add_argument("--nominal", metavar="NOMINAL",
                    help="ur-calibration: the nominal DH (urcontrol.conf, or a robot such as ur5e)")
-    p.add_argument("--tip")
-    p.add_argument("--root")
+    add_urdf_args(p)
     p.set_defaults(func=cmd_export)
 
     p = sub.add_parser("compensate", help="corrected joints for a calibrated model")
     p.add_argument("targets", metavar="JOINTS.csv", help="joint targets (q1..qn), or poses with --cartesian")
     add_robot_args(p, "--model")
     p.add_argument("--nominal", metavar="NOMINAL", help="the controller's model (joint targets)")
-    p.add_argument("--out", required=True, metavar="CORRECTED.csv")
+    p.add_argument("--out", required=True, metavar="CORRECTED.csv", help="corrected joints (CSV) to write")
     p.add_argument("--cartesian", action="store_true",
                    help="targets are poses x y z [rx ry rz] (start joints from joint columns, else --start)")
     p.add_argument("--angle-unit", choices=("rad", "deg"), default="rad",
                    help="--cartesian: unit of the rotation vector's angle (default rad)")
     p.add_argument("--start", metavar="Q1,..,QN", help="--cartesian: start joints (joint unit)")
-    p.add_argument("--restarts", type=int, default=8, help="--cartesian: random restarts per failed row")
-    p.add_argument("--seed", type=int, default=0, help="seed of the restarts")
+    p.add_argument("--restarts", type=int, default=8, help="--cartesian: random restarts per failed row (default 8)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the restarts (default 0)")
     p.add_argument("--nominal-frames", action="store_true",
                    help="use the nominal's base and tool in the model (when the calibration's are "
                         "the measurement set-up's)")
     p.add_argument("--length-scale", type=float, default=0.1, metavar="M",
                    help="weight of orientation against position where not square (default 0.1 m)")
-    p.add_argument("--max-iterations", type=int, default=100)
-    p.add_argument("--tol-mm", type=float, default=1e-6, help="position residual counted as reached")
-    p.add_argument("--tol-deg", type=float, default=1e-7, help="angle residual counted as reached")
+    p.add_argument("--max-iterations", type=int, default=100, metavar="N",
+                   help="solver iterations per row (default 100)")
+    p.add_argument("--tol-mm", type=float, default=1e-6, metavar="X",
+                   help="position residual counted as reached (default 1e-6 mm)")
+    p.add_argument("--tol-deg", type=float, default=1e-7, metavar="Y",
+                   help="angle residual counted as reached (default 1e-7 deg)")
     p.add_argument("--strict", action="store_true", help="exit 1 and write nothing unless every row converges")
-    p.add_argument("--json", action="store_true")
+    p.add_argument("--json", action="store_true", help="print a JSON summary on stdout")
     add_data_args(p)
     p.set_defaults(func=cmd_compensate)

@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from ._axes import KEY as AXES_KEY, axis_map, axis_map_from_dict, dict_from_axis_map, with_axis_map
 from ._errors import InputError
 from ._validate import number_problem
 from ._model import (AXES, Convention, Element, JointType, Motion, Robot, _suggest, dh_robot,
@@ -16,7 +17,7 @@ from ._model import (AXES, Convention, Element, JointType, Motion, Robot, _sugge
 from ._urdf import robot_urdf_text
 
 TOP_KEYS = ("name", "convention", "joints", "base", "tool", "calibration", "elements", "source",
-            "meta")
+            "meta", AXES_KEY)
 JOINT_KEYS = ("theta", "d", "a", "alpha", "beta", "type", "limits", "name")
 CHAIN_JOINT_KEYS = ("name", "type", "limits")
 ELEMENT_KEYS = ("name", "motion", "axis", "value", "joint")
@@ -78,7 +79,14 @@ def _joint_name(value, earlier, where):
 
 
 def robot_from_dict(data, source="robot file") -> Robot:
-    """A robot from the parsed YAML mapping of INTERFACE.md."""
+    """A robot from the parsed YAML mapping of INTERFACE.md (with its controller axes, if any)."""
+    robot = _robot_from_dict(data, source)
+    if data.get(AXES_KEY) is not None:
+        robot = with_axis_map(robot, axis_map_from_dict(data[AXES_KEY], robot.n_joints, f"{source}: {AXES_KEY}"))
+    return robot
+
+
+def _robot_from_dict(data, source):
     _check_keys(data, TOP_KEYS, source)
     conv = data.get("convention", "standard")
     try:
@@ -198,6 +206,8 @@ def dict_from_robot(robot: Robot, calibration=None) -> dict:
         out["joints"] = joints
     out["base"] = _frame_dict(robot, "base")
     out["tool"] = _frame_dict(robot, "tool")
+    if axis_map(robot) is not None:
+        out[AXES_KEY] = dict_from_axis_map(axis_map(robot))
     if calibration is not None:
         out["calibration"] = calibration
     return out
@@ -351,13 +361,13 @@ def load_robot(path_or_name, *, tip=None, root=None) -> Robot:
     path_or_name : str or path-like
     tip, root : str, optional; for a URDF, the measured link and the chain's root link
     """
-    from ._robots import BUILTIN, builtin_robot
+    from ._robots import builtin_name, builtin_robot, unknown_builtin_hint
     s = os.fspath(path_or_name)
-    if s in BUILTIN:
+    if builtin_name(s) is not None:
         return builtin_robot(s)
     p = Path(s)
     if not p.exists():
-        hint = _suggest(s, list(BUILTIN))
+        hint = unknown_builtin_hint(s)
         raise InputError(f"{s}: no such file and not a built-in robot{hint} (see `kinecal robots`)")
     if p.suffix.lower() == ".urdf":
         from ._urdf import load_urdf
