@@ -57,8 +57,9 @@ def main(argv=None) -> int:
         if not getattr(args, "func", None):
             print("error: no command given; `kinecal --help` lists them", file=sys.stderr)
             return 2
+        from ._kernels import preferring  # a command's process is short: numpy (see there)
         from ._validate import cli_session  # warnings as `warning:` lines, inputs never written
-        with cli_session():
+        with cli_session(), preferring("numpy"):
             return int(args.func(args) or 0)
     except SystemExit as exc:  # --help and --version end here: a status, not an exception
         return exc.code if isinstance(exc.code, int) else 0

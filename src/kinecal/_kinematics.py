@@ -20,6 +20,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from . import _kernels
 from ._errors import InputError
 from ._transforms import matrix_from_axis_angle, skew
 
@@ -28,19 +29,14 @@ _Z = np.array([0.0, 0.0, 1.0])
 
 @dataclass(frozen=True)
 class _Compiled:
-    """Segments of a chain: see the module docstring."""
+    """A chain's numeric layout (``_kernels`` module docstring) at one parameter vector."""
 
-    seg_const: tuple      # (n+1) arrays (4,4): from joint s's folded frame to joint s+1's folded axis
+    consts: np.ndarray     # (n+1, 4, 4): from joint s's folded frame to joint s+1's folded axis
     joint_rot: np.ndarray  # (n,) bool: revolute (Rz) or prismatic (Tz) after folding
     joint_offset: np.ndarray  # (n,) the driven element's constant
-    # per segment s: element indices in it (incl. the driven element at its end), their axis
-    # and origin relative to the folded frame at the segment's start
-    seg_elems: tuple
-    seg_axes: tuple
-    seg_origins: tuple
-    elem_rot: np.ndarray  # (E,) bool
-    joint_unfold: tuple   # (n,) arrays (4,4): P_j^T, folded frame -> the joint's own frame
-    structure: object = None  # the _Structure it was compiled from
+    axes_f: np.ndarray     # (E, 3) each element's axis in the folded frame its segment starts in
+    origins_f: np.ndarray  # (E, 3) and its origin there
+    structure: object      # the _Structure it was compiled from (bounds, rotations, unfold)
 
 
 def _frame_to_z(u):
@@ -63,17 +59,15 @@ class _Structure:
     rot: np.ndarray        # (E,) bool: rotation element
     axes: np.ndarray       # (E, 3) the elements' axes as given
     skews: np.ndarray      # (E, 3, 3) [u]x of each axis (rotation elements' Rodrigues)
-    driven: tuple          # (E,) the driving joint of each element, -1 for a constant
-    unfold: tuple          # (n,) arrays (4, 4): P_j^T of each joint (see module docstring)
-    fold: tuple            # (n,) arrays (4, 4): P_j
-    bounds: tuple          # (n + 2,) segment s holds elements bounds[s] .. bounds[s+1]-1
-    # segment s's compiled constants by the values of its constant elements: a solver that
-    # moves some parameters recomputes only the segments that hold them
-    segments: dict = field(default_factory=dict, compare=False, repr=False)
+    fold: np.ndarray       # (n, 3, 3): P_j of each joint (see module docstring)
+    unfold: np.ndarray     # (n, 3, 3): P_j^T
+    bounds: np.ndarray     # (n + 2,) int: segment s holds elements bounds[s] .. bounds[s+1]-1
+    joint_elem: np.ndarray  # (n,) int: the element each joint drives
+    # the columns of every parameter grouped by segment (what the compiled Jacobian reads)
+    all_columns: tuple = field(default=(), compare=False, repr=False)
 
 
 _STRUCTURES: dict = {}
-_SEGMENTS_KEPT = 4096  # per structure; then the memo starts again
 
 
 def _structure(elements) -> _Structure:
@@ -84,82 +78,80 @@ def _structure(elements) -> _Structure:
     if st is None:
         rot = np.array([k[0] for k in key], dtype=bool)
         axes = np.array([k[1] for k in key], dtype=float).reshape(-1, 3)
-        fold, unfold, bounds = [], [], [0]
+        fold, bounds = [], [0]
         for i, e in enumerate(elements):
             if e.joint >= 0:
-                P = np.eye(4)
-                P[:3, :3] = _frame_to_z(e.axis)
-                fold.append(P)
-                unfold.append(P.T.copy())
+                fold.append(_frame_to_z(e.axis))
                 bounds.append(i + 1)
         bounds.append(len(elements))
-        st = _Structure(rot, axes, skew(axes), tuple(k[2] for k in key), tuple(unfold), tuple(fold),
-                        tuple(bounds))
+        fold = np.array(fold, dtype=float).reshape(-1, 3, 3)
+        bounds = np.array(bounds, dtype=np.int64)
+        st = _Structure(rot, axes, skew(axes), fold, np.ascontiguousarray(np.swapaxes(fold, 1, 2)),
+                        bounds, bounds[1:-1] - 1)
+        object.__setattr__(st, "all_columns", _column_groups(st, np.arange(len(elements))))
+        for a in (rot, axes, st.skews, fold, st.unfold, bounds, st.joint_elem):
+            a.setflags(write=False)
         if len(_STRUCTURES) > 64:  # a bound, not a cache policy: chains are few
             _STRUCTURES.clear()
         _STRUCTURES[key] = st
     return st
 
 
-def _element_matrices(st: _Structure, values, a=0) -> np.ndarray:
-    """The 4x4 transforms of elements ``a, a+1, ...`` at ``values``, shape (len(values), 4, 4)."""
+def _column_groups(st: _Structure, cols):
+    """``cols (C,)`` grouped by the segment their element lies in: ``elems (C,)`` (``cols``
+    reordered segment by segment), ``order (C,)`` (their positions in ``cols``) and
+    ``ptr (n+2,)`` (segment s's share is ``[ptr[s]:ptr[s+1]]``)."""
+    seg = np.searchsorted(st.bounds, cols, side="right") - 1
+    order = np.argsort(seg, kind="stable").astype(np.int64)
+    ptr = np.searchsorted(seg[order], np.arange(len(st.bounds)), side="left").astype(np.int64)
+    return np.ascontiguousarray(cols[order], dtype=np.int64), order, ptr
+
+
+def _layout_numpy(st: _Structure, values, consts, axes_f, origins_f):
+    """:func:`_kernels.layout_kernel` in numpy: the same slots filled from ``values``."""
     E = len(values)
-    sl = slice(a, a + E)
-    T = np.zeros((E, 4, 4))
-    T[:, 3, 3] = 1.0
-    s = np.sin(values)[:, None, None]
-    c = np.cos(values)[:, None, None]
-    K = st.skews[sl]
+    s, c = np.sin(values)[:, None, None], np.cos(values)[:, None, None]
+    K = st.skews
     R = np.eye(3) + s * K + (1.0 - c) * (K @ K)  # Rodrigues, as matrix_from_axis_angle
-    rot = st.rot[sl]
-    T[:, :3, :3] = np.where(rot[:, None, None], R, np.eye(3))
-    T[:, :3, 3] = np.where(rot[:, None], 0.0, st.axes[sl] * values[:, None])
-    return T
-
-
-def _segment(st: _Structure, s: int, vals):
-    """Segment ``s``: its constant (4, 4), and its elements' axes and origins (k, 3) in the
-    folded frame it starts in; ``vals`` are the values of its constant elements."""
-    a, b = st.bounds[s], st.bounds[s + 1]
-    key = (s, vals.tobytes())
-    hit = st.segments.get(key)
-    if hit is not None:
-        return hit
-    n = len(st.fold)
-    mats = _element_matrices(st, vals, a)
-    acc = np.eye(4) if s == 0 else st.unfold[s - 1]
-    prefix = np.empty((b - a, 4, 4))
-    for i in range(len(vals)):
-        prefix[i] = acc
-        acc = acc @ mats[i]
-    if s < n:  # the segment ends with joint s's element: its axis folded to z
-        prefix[-1] = acc
-        const = acc @ st.fold[s]
-    else:
-        const = acc
-    out = (const, np.einsum("kij,kj->ki", prefix[:, :3, :3], st.axes[a:b]), prefix[:, :3, 3].copy())
-    if len(st.segments) >= _SEGMENTS_KEPT:
-        st.segments.clear()
-    st.segments[key] = out
-    return out
+    mats = np.zeros((E, 4, 4))
+    mats[:, 3, 3] = 1.0
+    mats[:, :3, :3] = np.where(st.rot[:, None, None], R, np.eye(3))
+    mats[:, :3, 3] = np.where(st.rot[:, None], 0.0, st.axes * values[:, None])
+    b = st.bounds
+    n = len(b) - 2
+    prefix = np.empty((E, 3, 4))
+    for seg in range(n + 1):
+        acc = np.eye(4)
+        if seg:
+            acc[:3, :3] = st.unfold[seg - 1]
+        last = b[seg + 1] - 1 if seg < n else b[seg + 1]
+        for k in range(b[seg], b[seg + 1]):
+            prefix[k] = acc[:3]
+            if k == last:
+                break
+            acc = acc @ mats[k]
+        consts[seg] = acc
+        if seg < n:
+            consts[seg, :3, :3] = acc[:3, :3] @ st.fold[seg]
+    np.einsum("kij,kj->ki", prefix[:, :, :3], st.axes, out=axes_f)
+    origins_f[:] = prefix[:, :, 3]
 
 
 def compile_chain(robot, values=None, structure=None) -> _Compiled:
-    """The segments of ``robot``'s chain (module docstring), at its parameter values or at
-    ``values`` (shape (E,), in ``robot.param_names`` order) with the same structure
+    """The numeric layout of ``robot``'s chain (module docstring), at its parameter values or
+    at ``values`` (shape (E,), in ``robot.param_names`` order) with the same structure
     (``structure``: the chain's ``_Structure`` where the caller has it)."""
-    elements = robot.elements
-    st = _structure(elements) if structure is None else structure
-    vals = np.array([e.value for e in elements], dtype=float) if values is None \
-        else np.asarray(values, dtype=float)
-    n = len(st.fold)
-    b = st.bounds
-    segs = [_segment(st, s, vals[b[s]:b[s + 1] - (1 if s < n else 0)]) for s in range(n + 1)]
-    ids = np.arange(len(elements))
-    joint_elem = np.array(b[1:n + 1], dtype=int) - 1
-    return _Compiled(tuple(g[0] for g in segs), st.rot[joint_elem].copy(), vals[joint_elem].copy(),
-                     tuple(ids[b[s]:b[s + 1]] for s in range(n + 1)), tuple(g[1] for g in segs),
-                     tuple(g[2] for g in segs), st.rot, st.unfold, st)
+    st = _structure(robot.elements) if structure is None else structure
+    vals = np.array([e.value for e in robot.elements], dtype=float) if values is None \
+        else np.ascontiguousarray(values, dtype=float)
+    E, n = len(vals), len(st.fold)
+    consts, axes_f, origins_f = np.empty((n + 1, 4, 4)), np.empty((E, 3)), np.empty((E, 3))
+    kern = _kernels.wanted()
+    if kern is not None:
+        kern.layout(st.rot, st.axes, st.bounds, st.fold, st.unfold, vals, consts, axes_f, origins_f)
+    else:
+        _layout_numpy(st, vals, consts, axes_f, origins_f)
+    return _Compiled(consts, st.rot[st.joint_elem], vals[st.joint_elem], axes_f, origins_f, st)
 
 
 class _Rebound:
@@ -176,7 +168,8 @@ class _Rebound:
         self.name = robot.name
         self.n_joints = robot.n_joints
         self.elements = robot.elements
-        # a Robot compiled its own elements when it was made: their structure is known
+        # a Robot compiled its own elements when it was made: their structure is known, and
+        # only the parameter slots of its layout are filled anew
         self._compiled = compile_chain(robot, values, robot._compiled.structure)
 
 
@@ -269,14 +262,14 @@ def _walk(robot, q, visit=None):
     for s in range(robot.n_joints):
         if visit is not None:
             visit(s, R, p)
-        R, p = _apply_const(R, p, comp.seg_const[s], out=bufs[s % 2])
+        R, p = _apply_const(R, p, comp.consts[s], out=bufs[s % 2])
         if comp.joint_rot[s]:
             R, p = _apply_joint(R, p, cs[s], True, sn[s], tmp)
         else:
             R, p = _apply_joint(R, p, v[s], False)
     if visit is not None:
         visit(robot.n_joints, R, p)
-    return _apply_const(R, p, comp.seg_const[-1], out=bufs[robot.n_joints % 2])
+    return _apply_const(R, p, comp.consts[-1], out=bufs[robot.n_joints % 2])
 
 
 def _pack(R, p, single):
@@ -288,6 +281,23 @@ def _pack(R, p, single):
     T[:, 3, :3] = 0.0
     T[:, 3, 3] = 1.0
     return T[0] if single else T
+
+
+def _joints_for_kernel(robot, q):
+    """``q`` as a C-contiguous float array (M, n) and whether it was one configuration, for
+    the compiled kernels (which check the values themselves); shape errors as
+    :func:`check_joints`."""
+    q = np.asarray(q, dtype=float)
+    n = robot.n_joints
+    if q.ndim == 1 and q.shape[0] == n:
+        return q.reshape(1, n), True
+    if q.ndim != 2 or q.shape[1] != n:
+        check_joints(robot, q)  # raises, with its message
+    return np.ascontiguousarray(q), False
+
+
+def _not_finite(bad, name="q"):
+    return InputError(f"{name}: row {bad} is not finite")
 
 
 def forward_kinematics(robot, q):
@@ -302,14 +312,25 @@ def forward_kinematics(robot, q):
     -------
     T : array, shape (4, 4) or (M, 4, 4), measurement frame <- measured frame
     """
-    q, single = check_joints(robot, q)
-    R, p = _walk(robot, q)
-    return _pack(R, p, single)
+    q, single = _joints_for_kernel(robot, q)
+    kern = _kernels.wanted()
+    if kern is None:
+        q, single = check_joints(robot, q[0] if single else q)
+        R, p = _walk(robot, q)
+        return _pack(R, p, single)
+    comp = robot._compiled
+    T = np.empty((q.shape[0], 4, 4))
+    bad = kern.fk(comp.consts, comp.joint_rot, comp.joint_offset, q, T)
+    if bad >= 0:
+        raise _not_finite(bad)
+    return T[0] if single else T
 
 
 def positions(robot, q):
     """Measured point, shape (M, 3), for joints of shape (M, n)."""
     q, _ = check_joints(robot, q)
+    if _kernels.wanted() is not None:
+        return forward_kinematics(robot, q)[:, :3, 3]
     return _walk(robot, q)[1].T
 
 
@@ -326,13 +347,16 @@ def joint_frames(robot, q):
         ``[s]`` the frame after joint s's motion, ``[-1]`` the measured frame
     """
     q, _ = check_joints(robot, q)
-    comp = robot._compiled
+    unfold = robot._compiled.structure.unfold
     out = []
 
     def visit(s, R, p):
         # segment start s>0 is joint s's folded frame; unfold it for the user
-        Rs, ps = (R, p) if s == 0 else _apply_const(R, p, comp.joint_unfold[s - 1])
-        out.append(_pack(Rs, ps, False))
+        if s == 0:
+            Rs = R
+        else:
+            Rs = unfold[s - 1].T @ R  # [R p] @ [P_s^T 0]: rows of R^T mixed
+        out.append(_pack(Rs, p, False))
 
     R, p = _walk(robot, q, visit)
     base = robot.frame("base")
@@ -359,33 +383,53 @@ def identification_jacobian(robot, q, *, orientation=True, columns=None):
         ``dphi`` (rad) in the measurement frame, columns in ``robot.param_names`` order
         (``E`` is ``len(columns)`` where given)
     """
-    q, _ = check_joints(robot, q)
     comp = robot._compiled
-    M = q.shape[0]
+    st = comp.structure
     E = len(robot.elements)
     if columns is None:
-        cols = np.arange(E)
-        picks = [(slice(ids[0], ids[-1] + 1), slice(None)) if len(ids) else None
-                 for ids in comp.seg_elems]  # a segment's elements are contiguous
+        groups = st.all_columns
     else:
-        cols = np.asarray(columns, dtype=int).reshape(-1)
-        picks = []
-        for ids in comp.seg_elems:
-            out = np.flatnonzero((cols >= ids[0]) & (cols <= ids[-1])) if len(ids) else []
-            picks.append((out, cols[out] - ids[0]) if len(out) else None)
-    C = len(cols)
+        cols = np.asarray(columns, dtype=np.int64).reshape(-1)
+        if len(cols) and (cols.min() < -E or cols.max() >= E):
+            raise IndexError(f"columns: an index is out of range for {E} parameters")
+        groups = _column_groups(st, cols % E if len(cols) else cols)
+    q, single = _joints_for_kernel(robot, q)
+    if single:
+        q = q.copy()
+    kern = _kernels.wanted()
+    if kern is None:
+        q, _ = check_joints(robot, q)
+        return _jacobian_numpy(robot, q, orientation, groups)
+    M = q.shape[0]
+    T = np.empty((M, 4, 4))
+    J = np.empty((M, 6 if orientation else 3, len(groups[0])))
+    bad = kern.jacobian(comp.consts, comp.joint_rot, comp.joint_offset, comp.axes_f, comp.origins_f,
+                        st.rot, *groups, q, T, J)
+    if bad >= 0:
+        raise _not_finite(bad)
+    return T, J
+
+
+def _jacobian_numpy(robot, q, orientation, groups):
+    """:func:`identification_jacobian` on the numpy walk (module docstring)."""
+    comp = robot._compiled
+    elems, order, ptr = groups
+    M = q.shape[0]
+    C = len(elems)
     # world axes and origins of the elements, coordinate-first: (3, C, M)
     W = np.empty((3, C, M))
     O = np.empty((3, C, M))
 
     def visit(s, R, p):
-        if picks[s] is not None:
-            out, local = picks[s]
-            W[:, out] = comp.seg_axes[s][local] @ R  # (k, 3) @ (3, 3, M): row i of R per coordinate
-            O[:, out] = comp.seg_origins[s][local] @ R + p[:, None, :]
+        if ptr[s + 1] > ptr[s]:
+            out = order[ptr[s]:ptr[s + 1]]
+            k = elems[ptr[s]:ptr[s + 1]]
+            W[:, out] = comp.axes_f[k] @ R  # (k, 3) @ (3, 3, M): row i of R per coordinate
+            O[:, out] = comp.origins_f[k] @ R + p[:, None, :]
 
     R, p = _walk(robot, q, visit)
-    rot = comp.elem_rot[cols]
+    rot = np.empty(C, dtype=bool)
+    rot[order] = comp.structure.rot[elems]
     Jc = np.empty((6 if orientation else 3, C, M))
     Jc[:3] = W
     # rotation columns: w x (p - o)

@@ -1,0 +1,136 @@
+"""The compiled kernels (numba) and the numpy path give the same numbers to 1e-12.
+
+On random robots and configurations: standard and modified DH with revolute and prismatic
+joints, URDF chains with oblique axes, base and tool frames away from the identity; forward
+kinematics, the layout a parameter vector fills (``rebind``), the identification Jacobian
+(whole, some columns in any order, without orientation rows), and bad joint values (the same
+``InputError`` from both). numba is in the ``test`` extra: without it these tests fail.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import kinecal
+from kinecal import _kernels, _kinematics
+from kinecal._errors import InputError
+from kinecal._urdf import load_urdf
+
+URDF = """<robot name="oblique">
+  <link name="l0"/><link name="l1"/><link name="l2"/><link name="l3"/><link name="l4"/>
+  <joint name="j1" type="revolute"><parent link="l0"/><child link="l1"/>
+    <origin xyz="0.1 0.02 0.3" rpy="0.1 -0.2 0.3"/><axis xyz="0.3 0.5 0.8"/>
+    <limit lower="-3" upper="3" effort="1" velocity="1"/></joint>
+  <joint name="j2" type="prismatic"><parent link="l1"/><child link="l2"/>
+    <origin xyz="0 0.2 0.1" rpy="0 0.5 0"/><axis xyz="1 0 0"/>
+    <limit lower="-0.2" upper="0.4" effort="1" velocity="1"/></joint>
+  <joint name="j3" type="revolute"><parent link="l2"/><child link="l3"/>
+    <origin xyz="0.3 0 0" rpy="-1.2 0 0.4"/><axis xyz="0 -1 0"/>
+    <limit lower="-2" upper="2" effort="1" velocity="1"/></joint>
+  <joint name="j4" type="continuous"><parent link="l3"/><child link="l4"/>
+    <origin xyz="0 0 0.15" rpy="0 0 0"/><axis xyz="0 0 -1"/></joint>
+</robot>"""
+
+
+def _robots(rng):
+    out = []
+    for conv in ("standard", "modified"):
+        for types in (["revolute"] * 6, ["prismatic", "revolute", "revolute", "prismatic", "revolute"]):
+            rows = [{k: float(v) for k, v in zip(("theta", "d", "a", "alpha"), rng.normal(0, 0.5, 4))}
+                    for _ in types]
+            base, tool = np.eye(4), np.eye(4)
+            base[:3, 3], tool[:3, 3] = rng.normal(0, 0.3, 3), rng.normal(0, 0.1, 3)
+            base[:3, :3] = kinecal.random_robot(kinecal.load_robot("ur5e"), rng).frame("base")[:3, :3]
+            out.append(kinecal.dh_robot(rows, conv, name=f"{conv}-{len(types)}", joint_types=types,
+                                        base=base, tool=tool))
+    out.append(load_urdf("oblique.urdf", text=URDF))
+    out.append(kinecal.load_robot("ur5-seed"))
+    return out
+
+
+@pytest.fixture(scope="module")
+def compiled():
+    k = _kernels.kernels()
+    assert k is not None, "numba is not installed: `pip install -e '.[test]'` brings it"
+    return k
+
+
+@pytest.fixture(autouse=True)
+def _default_path():
+    with _kernels.preferring("numba"):
+        yield
+
+
+def _run_both(f, *args, **kw):
+    """``f`` on the compiled path and on the numpy path (KINECAL_KERNEL unset)."""
+    with pytest.MonkeyPatch.context() as mp:
+        mp.delenv("KINECAL_KERNEL", raising=False)
+        with _kernels.preferring("numba"):
+            assert _kernels.wanted() is not None
+            a = f(*args, **kw)
+        with _kernels.preferring("numpy"):
+            assert _kernels.wanted() is None
+            b = f(*args, **kw)
+    return a, b
+
+
+def test_forward_kinematics_and_layout_agree(compiled):
+    rng = np.random.default_rng(1)
+    for robot in _robots(rng):
+        x = robot.params + rng.normal(0.0, 0.05, len(robot.params))
+        q = kinecal.random_configurations(robot, 200, rng)
+        fast, slow = _run_both(lambda: kinecal.forward_kinematics(_kinematics.rebind(robot, x), q))
+        np.testing.assert_allclose(fast, slow, rtol=0, atol=1e-12, err_msg=robot.name)
+        one_fast, one_slow = _run_both(lambda: kinecal.forward_kinematics(robot, q[3]))
+        assert one_fast.shape == (4, 4)
+        np.testing.assert_allclose(one_fast, one_slow, rtol=0, atol=1e-12, err_msg=robot.name)
+        lf, ls = _run_both(lambda: _kinematics.rebind(robot, x)._compiled)
+        for name in ("consts", "axes_f", "origins_f", "joint_offset"):
+            np.testing.assert_allclose(getattr(lf, name), getattr(ls, name), rtol=0, atol=1e-12)
+        pf, ps = _run_both(lambda: _kinematics.positions(robot, q))
+        np.testing.assert_allclose(pf, ps, rtol=0, atol=1e-12)
+
+
+def test_jacobian_agrees_whole_and_by_columns(compiled):
+    rng = np.random.default_rng(2)
+    for robot in _robots(rng):
+        x = robot.params + rng.normal(0.0, 0.05, len(robot.params))
+        chain = _kinematics.rebind(robot, x)
+        q = kinecal.random_configurations(robot, 100, rng)
+        E = len(x)
+        for kw in ({}, {"orientation": False}, {"columns": list(rng.permutation(E)[: E // 3])},
+                   {"columns": [E - 1, 0, 7, 3], "orientation": False}):
+            (Tf, Jf), (Ts, Js) = _run_both(lambda: kinecal.identification_jacobian(chain, q, **kw))
+            assert Jf.shape == Js.shape
+            np.testing.assert_allclose(Tf, Ts, rtol=0, atol=1e-12, err_msg=f"{robot.name} {kw}")
+            np.testing.assert_allclose(Jf, Js, rtol=0, atol=1e-12, err_msg=f"{robot.name} {kw}")
+
+
+def test_bad_joints_same_error_on_both_paths(compiled):
+    robot = kinecal.load_robot("ur5e")
+    q = np.zeros((5, 6))
+    q[3, 2] = np.nan
+    for f in (kinecal.forward_kinematics, lambda r, v: kinecal.identification_jacobian(r, v)):
+        msgs = []
+        for kind in ("numba", "numpy"):
+            with _kernels.preferring(kind), pytest.raises(InputError) as exc:
+                f(robot, q)
+            msgs.append(str(exc.value))
+        assert msgs[0] == msgs[1] and "row 3" in msgs[0]
+    for kind in ("numba", "numpy"):
+        with _kernels.preferring(kind), pytest.raises(InputError, match=r"expected shape \(6,\)"):
+            kinecal.forward_kinematics(robot, np.zeros(5))
+
+
+def test_the_command_line_runs_numpy_and_restores_the_path(monkeypatch):
+    from kinecal import _cli, _cmd_core
+    monkeypatch.delenv("KINECAL_KERNEL", raising=False)
+    seen = []
+    monkeypatch.setattr(_cmd_core, "cmd_robots", lambda args: seen.append(_kernels.mode()) or 0)
+    assert _kernels.mode() == "numba"
+    assert _cli.main(["robots"]) == 0
+    assert seen == ["numpy"] and _kernels.mode() == "numba"
+    monkeypatch.setenv("KINECAL_KERNEL", "numba")  # the environment decides where set
+    assert _cli.main(["robots"]) == 0
+    assert seen == ["numpy", "numba"]
