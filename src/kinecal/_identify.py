@@ -17,8 +17,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ._chi2 import chi2_isf
 from ._errors import ComputationError, InputError
 from ._kinematics import identification_jacobian, rebind
+from ._lm import levenberg_marquardt
 from ._model import Convention, Robot
 from ._transforms import left_jacobian_inverse, rotvec_from_matrix
 
@@ -395,9 +397,8 @@ def robust_sigma(r, data):
 
 def flag_outliers(r, data, sigma, p_quantile=0.9999):
     """Rows whose weighted residual norm exceeds the chi-square quantile at scale sigma."""
-    from scipy.special import chdtri  # chi2.ppf(p, k) is chdtri(k, 1 - p): without scipy.stats,
-    d2, dof = _row_norms(r, data)      # whose import alone takes longer than a calibration
-    lim = chdtri(dof, 1.0 - p_quantile)
+    d2, dof = _row_norms(r, data)
+    lim = chi2_isf(1.0 - p_quantile, dof)  # chi2.ppf(p, k), without importing scipy (_chi2)
     if not sigma > 0:  # an exact fit: no row stands out
         return np.array([], dtype=int)
     # residuals far below the assumed measurement sigmas (rounding, in a noise-free
@@ -603,7 +604,6 @@ def _column_equivalent(J):
 
 def _solve(nominal, start, data, candidates, held_given, method, loss, s_len, s_ang, max_iter,
            outlier_quantile, structure=None, admit_tol=DEPENDENCY_TOL, first=(), ident=None):
-    from scipy.optimize import least_squares
     names = list(nominal.param_names)
     # the structure (which parameters the pose set can tell apart) is a property of the
     # nominal model, not of the values a registration or a fit moves it to: a measured point
@@ -681,6 +681,10 @@ def _solve(nominal, start, data, candidates, held_given, method, loss, s_len, s_
             m = "lm" if loss_ == "linear" and len(fun(xs0)) >= len(xs0) else "trf"
             with _warnings.catch_warnings():
                 _warnings.simplefilter("ignore", RuntimeWarning)
+                if m == "lm":  # scipy's method, without importing scipy.optimize (_lm)
+                    return levenberg_marquardt(fun, jac, xs0, ftol=1e-15, xtol=1e-15, gtol=1e-15,
+                                               max_nfev=max_iter * (len(xs0) + 1))
+                from scipy.optimize import least_squares  # robust losses: its trust region
                 return least_squares(fun, xs0 if loss_ == "linear" else sol.x, jac=jac, method=m,
                                      x_scale="jac", loss=loss_, f_scale=f_scale,
                                      ftol=1e-15, xtol=1e-15, gtol=1e-15,
