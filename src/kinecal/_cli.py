@@ -8,7 +8,13 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
+
+# Before numpy loads: a command's linear algebra is small (hundreds to thousands of rows by
+# tens of columns), where OpenBLAS's threads cost more CPU than they save, most of all on a
+# busy machine (docs/performance.md); a value the user set is kept.
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 from ._errors import KinecalError
 from ._validate import one_line

@@ -4,14 +4,13 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
-
 from ._cmd_core import add_robot_args, load_robot_arg, print_json
 from ._errors import InputError
 
 
 def _floats(text, n, flag):
     """``n`` comma-separated finite numbers."""
+    import numpy as np  # here, not at the top: `kinecal --help` loads this module, not numpy
     try:
         vals = [float(v) for v in str(text).split(",")]
     except ValueError:
@@ -31,6 +30,8 @@ def _number(value, flag, *, positive=False):
 
 def parse_limits(text, robot, joint_unit="rad"):
     """``LO:HI,LO:HI,...`` (one per joint, ``inf`` allowed) in ``joint_unit`` -> (n, 2) SI."""
+    import numpy as np  # as in _floats
+
     from ._data import ANGLE_UNITS
     from ._model import JointType
     parts = [p for p in str(text).split(",") if p.strip()]

@@ -6,8 +6,6 @@ import io
 import math
 import sys
 
-import numpy as np
-
 from ._errors import ComputationError, InputError
 
 
@@ -55,6 +53,8 @@ def cmd_export(args):
 
 
 def cmd_compensate(args):
+    import numpy as np  # here, not at the top: `kinecal --help` loads this module, not numpy
+
     from ._cmd_core import load_robot_arg
     from ._compensate import compensate, read_targets, solve_with_restarts
     from ._data import ANGLE_UNITS, LENGTH_UNITS
@@ -108,6 +108,8 @@ def cmd_compensate(args):
 
 
 def _start(args, robot):
+    import numpy as np  # as in cmd_compensate
+
     from ._data import ANGLE_UNITS
     if args.start is None:
         lim = np.where(np.isfinite(robot.limits), robot.limits, 0.0)

@@ -1,0 +1,29 @@
+"""Fixed costs: `kinecal --help` loads no numpy, and the command line runs on one OpenBLAS
+thread unless told otherwise (docs/performance.md)."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+
+
+def _run(code, env=None):
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120,
+                         env=env)
+    assert out.returncode == 0, out.stderr
+    return out.stdout.strip()
+
+
+def test_help_loads_no_numpy():
+    code = ("import sys, contextlib, io\nfrom kinecal._cli import main\n"
+            "with contextlib.redirect_stdout(io.StringIO()):\n    rc = main(['--help'])\n"
+            "print(rc, 'numpy' in sys.modules)")
+    assert _run(code) == "0 False"
+
+
+def test_command_line_sets_one_blas_thread_unless_set():
+    env = {k: v for k, v in os.environ.items() if k != "OPENBLAS_NUM_THREADS"}
+    code = "import os, kinecal._cli; print(os.environ['OPENBLAS_NUM_THREADS'])"
+    assert _run(code, env) == "1"
+    assert _run(code, dict(env, OPENBLAS_NUM_THREADS="2")) == "2"
