@@ -11,6 +11,7 @@ shaded band.
 
 from __future__ import annotations
 
+import math
 import sys
 
 import numpy as np
@@ -20,6 +21,9 @@ AFTER = "#1f5fa8"    # blue: the calibrated model
 AXIS_COLORS = ("#c0392b", "#27ae60", "#2e5cb8")  # x, y, z
 OUTLIER = "#b0003a"
 FIGSIZE = (5.6, 3.4)  # inches; 560 x 340 pixels at the report's 100 dpi
+# the axes in a figure of FIGSIZE: room for a log axis' labels on the left, the title and the
+# fit / held-out labels above
+MARGINS = dict(left=0.125, right=0.975, bottom=0.14, top=0.86)
 
 
 def new_axes(figsize=FIGSIZE, pyplot=None):
@@ -34,7 +38,10 @@ def new_axes(figsize=FIGSIZE, pyplot=None):
         return ax
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
-    fig = Figure(figsize=figsize, layout="constrained")
+    # fixed margins, no layout engine: the constrained layout measured every tick label of
+    # every figure before drawing it, more than half of drawing the report (docs/performance.md)
+    fig = Figure(figsize=figsize)
+    fig.subplots_adjust(**MARGINS)
     FigureCanvasAgg(fig)
     return fig.add_subplot()
 
@@ -202,12 +209,53 @@ def png_bytes(ax, dpi=100) -> bytes:
     """The figure holding ``ax`` as PNG bytes (the figure is closed if pyplot owns it)."""
     import io
     fig = ax.figure
+    for a in fig.axes:
+        for axis in (a.xaxis, a.yaxis):
+            if axis.get_scale() == "log":
+                _plain_log_ticks(axis)
     buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=dpi, metadata={"Software": None})
+    fig.savefig(buf, format="png", dpi=dpi, metadata={"Software": None},
+                pil_kwargs={"compress_level": 4})
     if "matplotlib.pyplot" in sys.modules:
         import matplotlib.pyplot as plt
         plt.close(fig)  # a no-op for a figure pyplot does not manage
     return buf.getvalue()
+
+
+_SUPERSCRIPT = str.maketrans("-0123456789", "\u207b\u2070\u00b9\u00b2\u00b3\u2074\u2075\u2076\u2077\u2078\u2079")
+
+
+def _plain_log_ticks(axis):
+    """A log axis drawn cheaply, as it reads: labels ``10⁻²`` in plain text (matplotlib's
+    ``$10^{-2}$`` goes through its mathtext parser), and no minor ticks where the axis spans
+    two decades or more (each tick is a few artists to lay out; the major ticks label it).
+    Together a third of the time to draw the report's pictures."""
+    from matplotlib.ticker import NullLocator
+    lo, hi = sorted(axis.get_view_interval())
+    axis.set_major_formatter(_plain_log_formatter()())
+    if lo > 0 and hi / lo >= 100.0:
+        axis.set_minor_locator(NullLocator())
+    else:
+        axis.set_minor_formatter(_plain_log_formatter()(labelOnlyBase=False))
+
+
+_FORMATTER = []
+
+
+def _plain_log_formatter():
+    """matplotlib's ``LogFormatter`` (the same ticks labelled) writing ``m×10ᵉ`` in plain text."""
+    if not _FORMATTER:
+        from matplotlib.ticker import LogFormatter
+
+        class PlainLogFormatter(LogFormatter):
+            def _num_to_string(self, x, vmin, vmax):
+                e = math.floor(math.log10(x) + 1e-9)
+                m = x / 10.0 ** e
+                m = round(m) if abs(m - round(m)) < 1e-6 else m
+                power = "10" + str(e).translate(_SUPERSCRIPT)
+                return power if m == 1 else f"{m:g}\u00d7{power}"
+        _FORMATTER.append(PlainLogFormatter)
+    return _FORMATTER[0]
 
 
 def _marker(n):
