@@ -6,6 +6,7 @@ import csv
 import io
 import math
 import re
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -137,6 +138,9 @@ def _read_table(path, text):
         raise InputError(f"{path}: line 1: no header row (the first row is numbers); "
                          "the first row must name the columns (q1 ... qn, x, y, z)")
     width = len(header)
+    fast = _numeric_body(text, reader.line_num, width)
+    if fast is not None:
+        return (header, *fast)
     body = []
     line = reader.line_num
     try:
@@ -151,7 +155,37 @@ def _read_table(path, text):
         raise InputError(f"{path}: line {line + 1}: not valid CSV ({exc})") from None
     if not body:
         raise InputError(f"{path}: no data rows after the header")
-    return header, body
+    return header, body, np.array([ln for ln, _ in body]), None
+
+
+def _numeric_body(text, header_lines, width):
+    """The rows after the header as numbers, when every cell of every row is a finite number
+    that ``float`` reads alike, in numpy's compiled reader: ``(body, lines, numbers (M, width))``
+    with ``body`` None; else ``None``, and the row-by-row reader finds what is wrong.
+
+    Only plain files take this path (no quotes, no ``_`` that ``float`` would read as a digit
+    separator, no row of blanks or commas): numpy's reader then parses each cell as ``float``
+    does, and the result equals the row-by-row reader's.
+    """
+    rest = text.replace("\r\n", "\n").replace("\r", "\n").split("\n")[header_lines:]
+    joined = "\n".join(rest)
+    if '"' in joined or "_" in joined:
+        return None
+    # a row of blanks or commas alone (skipped by the row-by-row reader) fails numpy's reader
+    # or is skipped by it: either way the shape below tells, and the row-by-row reader runs
+    lines = [i for i, row in enumerate(rest, start=header_lines + 1) if row]
+    rows = [row for row in rest if row]
+    if not rows:
+        return None
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            numbers = np.loadtxt(rows, delimiter=",", comments=None, dtype=float, ndmin=2)
+    except ValueError:
+        return None
+    if numbers.shape != (len(rows), width) or not np.all(np.isfinite(numbers)):
+        return None
+    return None, np.array(lines), numbers
 
 
 def _looks_numeric(cell):
@@ -177,9 +211,10 @@ class _Table:
         self.path, self.robot = path, robot
         self.length_unit, self.joint_unit = length_unit, joint_unit
         self.rotation_unit = "rad"  # rotation-vector columns without a unit in their header
-        self.header, self.body = _read_table(path, read_text(path) if text is None else text)
+        # body: the rows' cells, or None where every cell was a number (numbers (M, width))
+        self.header, self.body, self.lines, self.numbers = _read_table(
+            path, read_text(path) if text is None else text)
         self.names, self.units = map(list, zip(*(_split_unit(h) for h in self.header)))
-        self.lines = np.array([ln for ln, _ in self.body])
         self.columns = dict(columns or {})
         # where a joint's own column is absent: q1..qn stand for a URDF robot's named joints,
         # and the UR pendant's joint names (Base, Shoulder, ...) for a 6-joint robot's
@@ -250,12 +285,21 @@ class _Table:
     def values(self, c, kind, mask=None):
         """Column ``c`` as SI numbers, shape (M,) (or the rows of ``mask``)."""
         from ._validate import column_numbers
+        if self.numbers is not None:  # every cell a finite number already
+            v = self.numbers[:, c] if mask is None else self.numbers[mask, c]
+            return v * self.scale(c, kind)
         cells = [row[c] for _, row in self.body]
         ln = self.lines
         if mask is not None:
             cells = [cell for cell, m in zip(cells, mask) if m]
             ln = self.lines[mask]
         return column_numbers(cells, self.path, self.header[c].strip(), ln) * self.scale(c, kind)
+
+    def filled(self, cols):
+        """Shape (M, len(cols)): True where the row's cell in the column is not blank."""
+        if self.numbers is not None:
+            return np.ones((len(self.lines), len(cols)), dtype=bool)
+        return np.array([[bool(row[c].strip()) for c in cols] for _, row in self.body]).reshape(-1, len(cols))
 
     def joints(self, jcols):
         """The joint columns as an array, shape (M, n), SI."""
@@ -325,7 +369,7 @@ def read_measurements(path, robot, *, length_unit="m", joint_unit="rad", columns
     M = len(lines)
     rot = has = None
     if has_rot_cols:
-        filled = np.array([[bool(row[c].strip()) for c in rcols] for _, row in t.body]).reshape(M, 3)
+        filled = t.filled(rcols)
         partial = np.flatnonzero(filled.any(axis=1) & ~filled.all(axis=1))
         if len(partial):
             raise InputError(f"{path}: line {lines[partial[0]]}: rx, ry and rz must be given together "

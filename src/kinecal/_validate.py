@@ -34,6 +34,7 @@ MIN_SIZE = 0.1               # m: the size of a robot smaller than this, for the
 MESSAGE_LIMIT = 400          # characters of an error or warning line; the middle of longer ones is cut
 
 _CONTROL = re.compile(r"[\x00-\x08\x0e-\x1f\x7f]")
+_NOT_CONTROL = bytes(b for b in range(256) if not (b <= 0x08 or 0x0e <= b <= 0x1f or b == 0x7f))
 
 
 def one_line(message, limit=MESSAGE_LIMIT) -> str:
@@ -73,7 +74,9 @@ def text_from_bytes(path, data: bytes) -> str:
         line = data[:exc.start].count(b"\n") + 1
         raise InputError(f"{path}: line {line}: not UTF-8 text (byte 0x{data[exc.start]:02x}); "
                          "save the file as UTF-8") from None
-    m = _CONTROL.search(text)
+    # the control characters are single bytes in UTF-8: look for them in C first (the
+    # search over the text was most of reading a large file), then for the line
+    m = _CONTROL.search(text) if data.translate(None, _NOT_CONTROL) else None
     if m:
         line = text[:m.start()].count("\n") + 1
         raise InputError(f"{path}: line {line}: not a text file (control character "
