@@ -74,7 +74,7 @@ def kernels():
             numba = importlib.import_module("numba")
         except ImportError:
             return None
-        jit = numba.njit(cache=True, nogil=True)
+        jit = numba.njit(cache=True, nogil=True, error_model="numpy")
         g = globals()
         for name in _HELPERS:  # the kernels call them by their global names: compiled too
             g[name] = jit(g[name])
@@ -103,9 +103,12 @@ def _times_const(A, C, out):
 
 def _joint(A, v, rot):
     """``A <- A @ Rz(v)`` (rot) or ``A @ Tz(v)``, in place."""
-    if rot:
-        c = math.cos(v)
-        s = math.sin(v)
+    if rot:  # sine and cosine from one tangent of the half angle, as the numpy path
+        t = math.tan(0.5 * v)
+        t2 = t * t
+        d = 1.0 / (1.0 + t2)
+        s = 2.0 * t * d
+        c = (1.0 - t2) * d
         for i in range(3):
             r0, r1 = A[i, 0], A[i, 1]
             A[i, 0] = c * r0 + s * r1
@@ -124,6 +127,14 @@ def _walk_one(consts, jrot, joff, q, m, A, B, visit_W, visit_O, axes_f, origins_
         for j in range(4):
             A[i, j] = 1.0 if i == j else 0.0
     for s in range(n + 1):
+        if s == 0 and ptr[1] == ptr[0]:  # the base: [I 0] @ C is C, and nothing to visit
+            for i in range(3):
+                for j in range(4):
+                    B[i, j] = consts[0, i, j]
+            if n > 0:
+                _joint(B, q[m, 0] + joff[0], jrot[0])
+            A, B = B, A
+            continue
         for c in range(ptr[s], ptr[s + 1]):
             k = elems[c]
             for i in range(3):
@@ -159,17 +170,50 @@ def _bad_row(q):
 
 def fk_kernel(consts, jrot, joff, q, out):
     """Poses ``out (M, 4, 4)`` of joints ``q (M, n)``; returns the first non-finite row of
-    ``q`` (nothing written) or -1."""
+    ``q`` (nothing written) or -1. The frame is twelve scalars (the walk of
+    :func:`_walk_one` without its visits), which the compiler keeps in registers."""
     bad = _bad_row(q)
     if bad >= 0:
         return bad
-    A = np.empty((3, 4))
-    B = np.empty((3, 4))
-    none = np.empty((0, 3))
-    noidx = np.zeros(consts.shape[0] + 1, dtype=np.int64)
+    n = jrot.shape[0]
     for m in range(q.shape[0]):
-        F = _walk_one(consts, jrot, joff, q, m, A, B, none, none, none, none, noidx[:0], noidx)
-        _put_pose(F, out, m)
+        C = consts[0]
+        a00, a01, a02, a03 = C[0, 0], C[0, 1], C[0, 2], C[0, 3]
+        a10, a11, a12, a13 = C[1, 0], C[1, 1], C[1, 2], C[1, 3]
+        a20, a21, a22, a23 = C[2, 0], C[2, 1], C[2, 2], C[2, 3]
+        for s in range(n):
+            v = q[m, s] + joff[s]
+            if jrot[s]:  # [A] @ Rz(v), sine and cosine from the half-angle tangent
+                t = math.tan(0.5 * v)
+                t2 = t * t
+                d = 1.0 / (1.0 + t2)
+                sn = 2.0 * t * d
+                cs = (1.0 - t2) * d
+                a00, a01 = cs * a00 + sn * a01, cs * a01 - sn * a00
+                a10, a11 = cs * a10 + sn * a11, cs * a11 - sn * a10
+                a20, a21 = cs * a20 + sn * a21, cs * a21 - sn * a20
+            else:  # [A] @ Tz(v)
+                a03 += a02 * v
+                a13 += a12 * v
+                a23 += a22 * v
+            C = consts[s + 1]  # [A] @ C
+            a00, a01, a02, a03 = (a00 * C[0, 0] + a01 * C[1, 0] + a02 * C[2, 0],
+                                  a00 * C[0, 1] + a01 * C[1, 1] + a02 * C[2, 1],
+                                  a00 * C[0, 2] + a01 * C[1, 2] + a02 * C[2, 2],
+                                  a00 * C[0, 3] + a01 * C[1, 3] + a02 * C[2, 3] + a03)
+            a10, a11, a12, a13 = (a10 * C[0, 0] + a11 * C[1, 0] + a12 * C[2, 0],
+                                  a10 * C[0, 1] + a11 * C[1, 1] + a12 * C[2, 1],
+                                  a10 * C[0, 2] + a11 * C[1, 2] + a12 * C[2, 2],
+                                  a10 * C[0, 3] + a11 * C[1, 3] + a12 * C[2, 3] + a13)
+            a20, a21, a22, a23 = (a20 * C[0, 0] + a21 * C[1, 0] + a22 * C[2, 0],
+                                  a20 * C[0, 1] + a21 * C[1, 1] + a22 * C[2, 1],
+                                  a20 * C[0, 2] + a21 * C[1, 2] + a22 * C[2, 2],
+                                  a20 * C[0, 3] + a21 * C[1, 3] + a22 * C[2, 3] + a23)
+        o = out[m]
+        o[0, 0], o[0, 1], o[0, 2], o[0, 3] = a00, a01, a02, a03
+        o[1, 0], o[1, 1], o[1, 2], o[1, 3] = a10, a11, a12, a13
+        o[2, 0], o[2, 1], o[2, 2], o[2, 3] = a20, a21, a22, a23
+        o[3, 0], o[3, 1], o[3, 2], o[3, 3] = 0.0, 0.0, 0.0, 1.0
     return -1
 
 
