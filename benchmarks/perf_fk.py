@@ -9,7 +9,8 @@ Robots:
   ``base_footprint`` to ``wrist_ft_tool_link``, read by ``kinecal._urdf.load_urdf`` and by
   ``pinocchio.buildModelFromUrdf`` (reduced to the eight chain joints, the rest locked at 0).
 
-kinecal is called once on the batch ``(M, n)``; Pinocchio once per configuration
+kinecal is called once on the batch ``(M, n)``, on its compiled path (numba) and on its numpy
+path (``kinecal numpy path``), in the same process; Pinocchio once per configuration
 (``forwardKinematics`` + ``updateFramePlacement``, results copied into one ``(M, 4, 4)``
 array, as a user would); ``ETS.eval`` on the batch; ``DHRobot.fkine`` on the batch (it
 loops inside). Poses: the largest entry-wise difference to Pinocchio's over all M poses.
@@ -28,6 +29,7 @@ import numpy as np
 
 import _bench as B
 import kinecal
+from kinecal import _kernels
 from kinecal._urdf import load_urdf, write_urdf
 
 SEED = 20261214
@@ -79,7 +81,9 @@ def main(argv=None):
     print(f"kinecal {kinecal.__version__}; pinocchio {B.version('pin') if pin else pin_why}; "
           f"roboticstoolbox-python {B.version('roboticstoolbox-python') if rtb else rtb_why}\n")
     rows = []
-    worst = 0.0
+    worst = worst_paths = 0.0
+    if _kernels.kernels() is None:
+        print("numba is not installed: both kinecal columns are its numpy path\n")
     with tempfile.TemporaryDirectory() as tmpdir:
         for name, robot, urdf, tip, dh in cases(Path(tmpdir)):
             fk_pin = None
@@ -95,9 +99,13 @@ def main(argv=None):
             for M in sizes:
                 q = kinecal.random_configurations(robot, M, SEED + M)
                 qk = q[0] if M == 1 else q
-                t_k = B.best(lambda: kinecal.forward_kinematics(robot, qk))
-                T_k = kinecal.forward_kinematics(robot, q)
-                row = [name, f"{M:,}", B.fmt_time(t_k)]
+                with _kernels.preferring("numba"):
+                    t_k = B.best(lambda: kinecal.forward_kinematics(robot, qk))
+                    T_k = kinecal.forward_kinematics(robot, q)
+                with _kernels.preferring("numpy"):
+                    t_np = B.best(lambda: kinecal.forward_kinematics(robot, qk), repeat=3 if M > 10000 else 5)
+                    worst_paths = max(worst_paths, float(np.abs(kinecal.forward_kinematics(robot, q) - T_k).max()))
+                row = [name, f"{M:,}", B.fmt_time(t_k), B.fmt_time(t_np)]
                 if fk_pin:
                     t_p = B.best(lambda: fk_pin(q), repeat=3 if M > 10000 else 5)
                     diff = float(np.abs(fk_pin(q) - T_k).max())
@@ -114,12 +122,13 @@ def main(argv=None):
                 else:
                     row += ["-"] * 5
                 B.progress(rows, row)
-    B.finish(["robot", "configurations", "kinecal", "Pinocchio loop", "Pinocchio / kinecal",
+    B.finish(["robot", "configurations", "kinecal", "kinecal numpy path", "Pinocchio loop", "Pinocchio / kinecal",
               "max abs diff (pin)", "rtb ETS.eval", "rtb ETS / kinecal", "rtb fkine",
               "rtb fkine / kinecal", "max abs diff (rtb)"], rows,
              [("Pinocchio", "" if pin else pin_why), ("robotics-toolbox", "" if rtb else rtb_why)])
-    print(f"\nlargest pose difference to Pinocchio: {worst:.2e} (must be <= 1e-12)")
-    return 0 if worst <= 1e-12 else 1
+    print(f"\nlargest pose difference to Pinocchio: {worst:.2e} (must be <= 1e-12); "
+          f"between kinecal's two paths: {worst_paths:.2e} (must be <= 1e-12)")
+    return 0 if max(worst, worst_paths) <= 1e-12 else 1
 
 
 if __name__ == "__main__":

@@ -10,6 +10,12 @@ analytic one against central differences and against Pinocchio's joint Jacobians
   compared to it. Pinocchio has no derivative by the other ``E - n`` constant parameters.
 
     .venv/bin/python benchmarks/perf_jacobian.py         # the table in docs/performance.md
+
+``--regressor 20000`` (the default; 0 leaves it out): a second table at that many
+configurations, kinecal's whole identification Jacobian (6 x E, compiled and numpy paths)
+against Pinocchio's kinematic regressor (``computeFrameKinematicRegressor`` after
+``forwardKinematics``, per configuration: the derivative of the frame's placement by every
+joint placement, 6 x 6n), its counterpart for calibration.
 """
 
 from __future__ import annotations
@@ -22,6 +28,7 @@ import numpy as np
 
 import _bench as B
 import kinecal
+from kinecal import _kernels
 from kinecal._kinematics import rebind
 from kinecal._transforms import rotvec_from_matrix
 from perf_fk import cases, pinocchio_chain
@@ -60,6 +67,7 @@ def pinocchio_jacobians(pin, model, fid):
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--poses", type=int, default=1000)
+    ap.add_argument("--regressor", type=int, default=20000)
     args = ap.parse_args(argv)
     B.quiet()
     pin, pin_why = B.peer("pinocchio")
@@ -93,7 +101,52 @@ def main(argv=None):
               "max abs diff (CD)", "Pinocchio shape", "Pinocchio loop", "Pinocchio / kinecal",
               "Pinocchio per column", "kinecal per column", "max abs diff (pin, joint columns)"],
              rows, [("Pinocchio", "" if pin else pin_why)])
+    if args.regressor:
+        ok &= regressor_table(pin, pin_why, args.regressor)
     return 0 if ok else 1
+
+
+def pinocchio_regressor(pin, model, fid):
+    data = model.createData()
+    frame = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+
+    def reg(q):
+        out = np.empty((len(q), 6, 6 * (model.njoints - 1)))
+        for i, qi in enumerate(q):
+            pin.forwardKinematics(model, data, qi)
+            pin.updateFramePlacement(model, data, fid)
+            out[i] = pin.computeFrameKinematicRegressor(model, data, fid, frame)
+        return out
+    return reg
+
+
+def regressor_table(pin, pin_why, poses):
+    print(f"\n### {poses:,} configurations: kinecal's Jacobian against Pinocchio's kinematic regressor\n")
+    rows, ok = [], True
+    with tempfile.TemporaryDirectory() as tmpdir:
+        for name, robot, urdf, tip, _ in cases(Path(tmpdir)):
+            q = kinecal.random_configurations(robot, poses, SEED + 1)
+            E = len(robot.params)
+            with _kernels.preferring("numba"):
+                t_k = B.best(lambda: kinecal.identification_jacobian(robot, q), repeat=3)
+                J = kinecal.identification_jacobian(robot, q)[1]
+            with _kernels.preferring("numpy"):
+                t_n = B.best(lambda: kinecal.identification_jacobian(robot, q), repeat=3)
+                d = float(np.abs(kinecal.identification_jacobian(robot, q)[1] - J).max())
+            ok &= d <= 1e-12
+            row = [name, f"6 x {E}", B.fmt_time(t_k), B.fmt_time(t_n), f"{d:.1e}"]
+            if pin:
+                model, fid = pinocchio_chain(pin, urdf, robot.joint_names, tip)
+                reg = pinocchio_regressor(pin, model, fid)
+                t_p = B.best(lambda: reg(q), repeat=3)
+                row += [f"6 x {6 * (model.njoints - 1)}", B.fmt_time(t_p), B.ratio(t_p / t_k)]
+            else:
+                row += ["-"] * 3
+            B.progress(rows, row)
+    B.finish(["robot", "kinecal shape", "kinecal (compiled)", "kinecal numpy path",
+              "max abs diff (paths)", "Pinocchio regressor shape", "Pinocchio regressor loop",
+              "Pinocchio / kinecal"], rows, [("Pinocchio", "" if pin else pin_why)])
+    return ok
 
 
 if __name__ == "__main__":
