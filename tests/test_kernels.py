@@ -85,9 +85,9 @@ def test_forward_kinematics_and_layout_agree(compiled):
         one_fast, one_slow = _run_both(lambda: kinecal.forward_kinematics(robot, q[3]))
         assert one_fast.shape == (4, 4)
         np.testing.assert_allclose(one_fast, one_slow, rtol=0, atol=1e-12, err_msg=robot.name)
-        lf, ls = _run_both(lambda: _kinematics.rebind(robot, x)._compiled)
-        for name in ("consts", "axes_f", "origins_f", "joint_offset"):
-            np.testing.assert_allclose(getattr(lf, name), getattr(ls, name), rtol=0, atol=1e-12)
+        comp = _kinematics.rebind(robot, x)._compiled
+        for a, b in zip(comp.layout(compiled), comp.layout(None)):
+            np.testing.assert_allclose(a, b, rtol=0, atol=1e-12)
         pf, ps = _run_both(lambda: _kinematics.positions(robot, q))
         np.testing.assert_allclose(pf, ps, rtol=0, atol=1e-12)
 
@@ -134,3 +134,23 @@ def test_the_command_line_runs_numpy_and_restores_the_path(monkeypatch):
     monkeypatch.setenv("KINECAL_KERNEL", "numba")  # the environment decides where set
     assert _cli.main(["robots"]) == 0
     assert seen == ["numpy", "numba"]
+
+
+def test_a_path_gives_the_same_bits_whichever_path_made_the_robot(compiled):
+    """Each path reads the layout it filled itself: a robot made while the compiled path ran,
+    evaluated on the numpy path, gives what a robot made on the numpy path gives, bit for bit
+    (the command line runs numpy inside a process that may have made robots before)."""
+    rng = np.random.default_rng(3)
+    for robot in _robots(rng)[:3]:
+        x = robot.params + rng.normal(0.0, 0.05, len(robot.params))
+        q = kinecal.random_configurations(robot, 20, rng)
+        made = {}
+        for kind in ("numba", "numpy"):
+            with _kernels.preferring(kind):
+                made[kind] = (robot.with_params(x), _kinematics.rebind(robot, x))
+        for kind in ("numba", "numpy"):
+            with _kernels.preferring(kind):
+                for i in range(2):
+                    a = kinecal.identification_jacobian(made["numba"][i], q)
+                    b = kinecal.identification_jacobian(made["numpy"][i], q)
+                    assert np.array_equal(a[0], b[0]) and np.array_equal(a[1], b[1]), (robot.name, kind)

@@ -27,16 +27,49 @@ from ._transforms import matrix_from_axis_angle, skew
 _Z = np.array([0.0, 0.0, 1.0])
 
 
-@dataclass(frozen=True)
 class _Compiled:
-    """A chain's numeric layout (``_kernels`` module docstring) at one parameter vector."""
+    """A chain's numeric layout (``_kernels`` module docstring) at one parameter vector.
 
-    consts: np.ndarray     # (n+1, 4, 4): from joint s's folded frame to joint s+1's folded axis
-    joint_rot: np.ndarray  # (n,) bool: revolute (Rz) or prismatic (Tz) after folding
-    joint_offset: np.ndarray  # (n,) the driven element's constant
-    axes_f: np.ndarray     # (E, 3) each element's axis in the folded frame its segment starts in
-    origins_f: np.ndarray  # (E, 3) and its origin there
-    structure: object      # the _Structure it was compiled from (bounds, rotations, unfold)
+    Each path (compiled, numpy) fills the layout's slots with its own arithmetic, equal to
+    1e-12, and reads only its own: forward kinematics of a robot then gives the same bits on
+    a path whichever path made the robot. A path's layout is filled when first read.
+    """
+
+    __slots__ = ("values", "joint_rot", "joint_offset", "structure", "_layouts")
+
+    def __init__(self, values, structure):
+        self.values = values
+        self.structure = structure
+        self.joint_rot = structure.rot[structure.joint_elem]  # (n,) revolute (Rz) or prismatic (Tz)
+        self.joint_offset = values[structure.joint_elem]      # (n,) the driven element's constant
+        self._layouts = {}
+
+    def layout(self, kern):
+        """``consts (n+1, 4, 4), axes_f (E, 3), origins_f (E, 3)`` as the path of ``kern``
+        (the compiled kernels, or None for numpy) fills them."""
+        key = kern is not None
+        out = self._layouts.get(key)
+        if out is None:
+            st, E, n = self.structure, len(self.values), len(self.structure.fold)
+            out = (np.empty((n + 1, 4, 4)), np.empty((E, 3)), np.empty((E, 3)))
+            if key:
+                kern.layout(st.rot, st.axes, st.bounds, st.fold, st.unfold, self.values, *out)
+            else:
+                _layout_numpy(st, self.values, *out)
+            self._layouts[key] = out
+        return out
+
+    @property
+    def consts(self):  # (n+1, 4, 4): from joint s's folded frame to joint s+1's folded axis
+        return self.layout(_kernels.wanted())[0]
+
+    @property
+    def axes_f(self):  # (E, 3) each element's axis in the folded frame its segment starts in
+        return self.layout(_kernels.wanted())[1]
+
+    @property
+    def origins_f(self):  # (E, 3) and its origin there
+        return self.layout(_kernels.wanted())[2]
 
 
 def _frame_to_z(u):
@@ -144,14 +177,9 @@ def compile_chain(robot, values=None, structure=None) -> _Compiled:
     st = _structure(robot.elements) if structure is None else structure
     vals = np.array([e.value for e in robot.elements], dtype=float) if values is None \
         else np.ascontiguousarray(values, dtype=float)
-    E, n = len(vals), len(st.fold)
-    consts, axes_f, origins_f = np.empty((n + 1, 4, 4)), np.empty((E, 3)), np.empty((E, 3))
-    kern = _kernels.wanted()
-    if kern is not None:
-        kern.layout(st.rot, st.axes, st.bounds, st.fold, st.unfold, vals, consts, axes_f, origins_f)
-    else:
-        _layout_numpy(st, vals, consts, axes_f, origins_f)
-    return _Compiled(consts, st.rot[st.joint_elem], vals[st.joint_elem], axes_f, origins_f, st)
+    comp = _Compiled(vals, st)
+    comp.layout(_kernels.wanted())  # the running path's, now
+    return comp
 
 
 class _Rebound:
@@ -251,6 +279,7 @@ def _walk(robot, q, visit=None):
     """Run the chain for joints ``q (M, n)``; ``visit(s, R, p)`` at each segment start, with
     ``R (3, 3, M)``, ``p (3, M)`` (read them there: the walk reuses their memory)."""
     comp = robot._compiled
+    consts = comp.layout(None)[0]
     M = q.shape[0]
     v = np.ascontiguousarray((q + comp.joint_offset).T)  # (n, M): each joint's values, rows
     sn, cs = _sin_cos(v)
@@ -262,14 +291,14 @@ def _walk(robot, q, visit=None):
     for s in range(robot.n_joints):
         if visit is not None:
             visit(s, R, p)
-        R, p = _apply_const(R, p, comp.consts[s], out=bufs[s % 2])
+        R, p = _apply_const(R, p, consts[s], out=bufs[s % 2])
         if comp.joint_rot[s]:
             R, p = _apply_joint(R, p, cs[s], True, sn[s], tmp)
         else:
             R, p = _apply_joint(R, p, v[s], False)
     if visit is not None:
         visit(robot.n_joints, R, p)
-    return _apply_const(R, p, comp.consts[-1], out=bufs[robot.n_joints % 2])
+    return _apply_const(R, p, consts[-1], out=bufs[robot.n_joints % 2])
 
 
 def _pack(R, p, single):
@@ -320,7 +349,7 @@ def forward_kinematics(robot, q):
         return _pack(R, p, single)
     comp = robot._compiled
     T = np.empty((q.shape[0], 4, 4))
-    bad = kern.fk(comp.consts, comp.joint_rot, comp.joint_offset, q, T)
+    bad = kern.fk(comp.layout(kern)[0], comp.joint_rot, comp.joint_offset, q, T)
     if bad >= 0:
         raise _not_finite(bad)
     return T[0] if single else T
@@ -403,7 +432,8 @@ def identification_jacobian(robot, q, *, orientation=True, columns=None):
     M = q.shape[0]
     T = np.empty((M, 4, 4))
     J = np.empty((M, 6 if orientation else 3, len(groups[0])))
-    bad = kern.jacobian(comp.consts, comp.joint_rot, comp.joint_offset, comp.axes_f, comp.origins_f,
+    consts, axes_f, origins_f = comp.layout(kern)
+    bad = kern.jacobian(consts, comp.joint_rot, comp.joint_offset, axes_f, origins_f,
                         st.rot, *groups, q, T, J)
     if bad >= 0:
         raise _not_finite(bad)
@@ -413,6 +443,7 @@ def identification_jacobian(robot, q, *, orientation=True, columns=None):
 def _jacobian_numpy(robot, q, orientation, groups):
     """:func:`identification_jacobian` on the numpy walk (module docstring)."""
     comp = robot._compiled
+    _, axes_f, origins_f = comp.layout(None)
     elems, order, ptr = groups
     M = q.shape[0]
     C = len(elems)
@@ -424,8 +455,8 @@ def _jacobian_numpy(robot, q, orientation, groups):
         if ptr[s + 1] > ptr[s]:
             out = order[ptr[s]:ptr[s + 1]]
             k = elems[ptr[s]:ptr[s + 1]]
-            W[:, out] = comp.axes_f[k] @ R  # (k, 3) @ (3, 3, M): row i of R per coordinate
-            O[:, out] = comp.origins_f[k] @ R + p[:, None, :]
+            W[:, out] = axes_f[k] @ R  # (k, 3) @ (3, 3, M): row i of R per coordinate
+            O[:, out] = origins_f[k] @ R + p[:, None, :]
 
     R, p = _walk(robot, q, visit)
     rot = np.empty(C, dtype=bool)
