@@ -8,7 +8,13 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
+
+# Before numpy loads: a command's linear algebra is small (hundreds to thousands of rows by
+# tens of columns), where OpenBLAS's threads cost more CPU than they save, most of all on a
+# busy machine (docs/performance.md); a value the user set is kept.
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 from ._errors import KinecalError
 from ._io import BAD_PATH_ERRORS, error_from_os
@@ -71,8 +77,9 @@ def main(argv=None) -> int:
         if not getattr(args, "func", None):
             print("error: no command given; `kinecal --help` lists them", file=sys.stderr)
             return 2
+        from ._kernels import preferring  # a command's process is short: numpy (see there)
         from ._validate import cli_session  # warnings as `warning:` lines, inputs never written
-        with cli_session() as run:
+        with cli_session() as run, preferring("numpy"):
             return int(args.func(args) or 0)
     except SystemExit as exc:  # --help and --version end here: a status, not an exception
         return exc.code if isinstance(exc.code, int) else 0

@@ -7,8 +7,6 @@ import math
 import sys
 from pathlib import Path
 
-import numpy as np
-
 from ._cmd_core import (ROBOT_HELP, add_data_args, add_robot_args, add_urdf_args, check_output,
                         load_robot_arg, print_json, warn)
 from ._errors import ComputationError, InputError
@@ -90,6 +88,8 @@ def cmd_export(args):
 
 
 def cmd_compensate(args):
+    import numpy as np  # here, not at the top: `kinecal --help` loads this module, not numpy
+
     from ._axes import axis_map, file_joints, in_space, model_joints, resolve_joint_space
     from ._compensate import compensate, read_targets, solve_with_restarts
     from ._data import ANGLE_UNITS, LENGTH_UNITS
@@ -149,6 +149,8 @@ def cmd_compensate(args):
 
 
 def _start(args, robot):
+    import numpy as np  # as in cmd_compensate
+
     from ._data import ANGLE_UNITS
     if args.start is None:
         lim = np.where(np.isfinite(robot.limits), robot.limits, 0.0)

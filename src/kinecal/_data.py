@@ -6,6 +6,7 @@ import csv
 import io
 import math
 import re
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -120,9 +121,11 @@ def _is_comment(row) -> bool:
     return not row or not any(c.strip() for c in row) or row[0].lstrip().startswith("#")
 
 
-def _read_table(path, text):
-    """The header cells, the header's file line and the data rows ``(line, cells)`` of a CSV
-    text, rectangular. Lines starting with ``#`` (comments) and blank lines are skipped,
+def _read_table(path, text, fast=True):
+    """The header cells, the header's file line, the data rows ``(line, cells)``, their file
+    lines (array, shape (M,)) and None of a CSV text, rectangular; where ``fast`` and every
+    cell is a plain finite number, ``(header, line, None, lines, numbers (M, width))`` from
+    numpy's reader instead (:func:`_numeric_body`). Lines starting with ``#`` (comments) and blank lines are skipped,
     before the header and between rows; so is Excel's ``sep=,`` first line. Where the first
     row is numbers, the comment line just before it names the columns if it has as many
     cells (``numpy.savetxt(..., header="q1,...", delimiter=",")`` writes ``# q1,...``)."""
@@ -163,6 +166,10 @@ def _read_table(path, text):
             raise InputError(f"{path}: line {hl}: no header row (the first row is numbers); "
                              "the first row must name the columns (q1 ... qn, x, y, z)")
     width = len(header)
+    if fast and not body:
+        numeric = _numeric_body(text, reader.line_num, width)
+        if numeric is not None:
+            return (header, hl, *numeric)
     line = reader.line_num
     try:
         for row in reader:
@@ -176,7 +183,37 @@ def _read_table(path, text):
         raise InputError(f"{path}: line {line + 1}: not valid CSV ({exc})") from None
     if not body:
         raise InputError(f"{path}: no data rows after the header")
-    return header, hl, body
+    return header, hl, body, np.array([ln for ln, _ in body]), None
+
+
+def _numeric_body(text, header_lines, width):
+    """The rows after the header as numbers, when every cell of every row is a finite number
+    that ``float`` reads alike, in numpy's compiled reader: ``(body, lines, numbers (M, width))``
+    with ``body`` None; else ``None``, and the row-by-row reader finds what is wrong.
+
+    Only plain files take this path (no quotes, no ``_`` that ``float`` would read as a digit
+    separator, no row of blanks or commas): numpy's reader then parses each cell as ``float``
+    does, and the result equals the row-by-row reader's.
+    """
+    rest = text.replace("\r\n", "\n").replace("\r", "\n").split("\n")[header_lines:]
+    joined = "\n".join(rest)
+    if '"' in joined or "_" in joined:
+        return None
+    # a row of blanks or commas alone (skipped by the row-by-row reader) fails numpy's reader
+    # or is skipped by it: either way the shape below tells, and the row-by-row reader runs
+    lines = [i for i, row in enumerate(rest, start=header_lines + 1) if row]
+    rows = [row for row in rest if row]
+    if not rows:
+        return None
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            numbers = np.loadtxt(rows, delimiter=",", comments=None, dtype=float, ndmin=2)
+    except ValueError:
+        return None
+    if numbers.shape != (len(rows), width) or not np.all(np.isfinite(numbers)):
+        return None
+    return None, np.array(lines), numbers
 
 
 def _looks_numeric(cell):
@@ -202,9 +239,11 @@ class _Table:
         self.path, self.robot = path, robot
         self.length_unit, self.joint_unit = length_unit, joint_unit
         self.rotation_unit = "rad"  # rotation-vector columns without a unit in their header
-        self.header, self.header_line, self.body = _read_table(path, read_text(path) if text is None else text)
+        # body: the rows' cells, or None where every cell was a number (numbers (M, width))
+        self._text = read_text(path) if text is None else text
+        self.header, self.header_line, self.body, self.lines, self.numbers = _read_table(
+            path, self._text)
         self.names, self.units = map(list, zip(*(_split_unit(h) for h in self.header)))
-        self.lines = np.array([ln for ln, _ in self.body])
         self.columns = dict(columns or {})
         # where a joint's own column is absent: q1..qn stand for a URDF robot's named joints,
         # and the UR pendant's joint names (Base, Shoulder, ...) for a 6-joint robot's
@@ -276,15 +315,27 @@ class _Table:
         """Column ``c`` as SI numbers, shape (M,) (or the rows of ``mask``); a magnitude no
         robot has (``magnitude_limit``) is an InputError."""
         from ._validate import column_numbers, magnitude_limit
+        scale = self.scale(c, kind)
+        limit = magnitude_limit(self.robot, kind)
+        if self.numbers is not None:  # every cell a finite number already
+            v = self.numbers[:, c] if mask is None else self.numbers[mask, c]
+            if not np.any(np.abs(v) > limit / scale):
+                return v * scale
+            # a magnitude no robot has: the row-by-row cells give the message in the file's words
+            self.body, self.numbers = _read_table(self.path, self._text, fast=False)[2], None
         cells = [row[c] for _, row in self.body]
         ln = self.lines
         if mask is not None:
             cells = [cell for cell, m in zip(cells, mask) if m]
             ln = self.lines[mask]
-        scale = self.scale(c, kind)
-        limit = magnitude_limit(self.robot, kind)
         unit = f"{limit:.3g} m" if kind == "length" else f"{limit:.3g} rad"
         return column_numbers(cells, self.path, self.header[c].strip(), ln, limit / scale, unit) * scale
+
+    def filled(self, cols):
+        """Shape (M, len(cols)): True where the row's cell in the column is not blank."""
+        if self.numbers is not None:
+            return np.ones((len(self.lines), len(cols)), dtype=bool)
+        return np.array([[bool(row[c].strip()) for c in cols] for _, row in self.body]).reshape(-1, len(cols))
 
     def joints(self, jcols):
         """The joint columns as an array, shape (M, n), SI."""
@@ -354,7 +405,7 @@ def read_measurements(path, robot, *, length_unit="m", joint_unit="rad", columns
     M = len(lines)
     rot = has = None
     if has_rot_cols:
-        filled = np.array([[bool(row[c].strip()) for c in rcols] for _, row in t.body]).reshape(M, 3)
+        filled = t.filled(rcols)
         partial = np.flatnonzero(filled.any(axis=1) & ~filled.all(axis=1))
         if len(partial):
             raise InputError(f"{path}: line {lines[partial[0]]}: rx, ry and rz must be given together "

@@ -195,7 +195,7 @@ def joined_text(log_path, points: Points, join: str) -> tuple:
     unused : list of str, labels of points no row pairs with
     """
     raw = read_text(log_path)
-    header, header_line, body = _read_table(log_path, raw)
+    header, header_line, body, _, _ = _read_table(log_path, raw, fast=False)
     names = {_split_unit(h)[0].strip().casefold() for h in header}
     clash = sorted(names & {"x", "y", "z", "x1"})
     if clash:
