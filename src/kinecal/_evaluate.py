@@ -17,8 +17,7 @@ def evaluate(robot, data) -> dict:
     ``errors_m`` / ``errors_rad`` per row (arrays)
     """
     pos, ang = row_errors(robot, data)
-    out = {"n": int(len(pos)), "mean_mm": float(pos.mean() * 1e3),
-           "rms_mm": float(np.sqrt(np.mean(pos ** 2)) * 1e3), "max_mm": float(pos.max() * 1e3)}
+    out = _error_stats(pos)
     if np.any(np.isfinite(ang)):
         out["mean_deg"] = float(np.degrees(np.nanmean(ang)))
         out["max_deg"] = float(np.degrees(np.nanmax(ang)))
@@ -59,46 +58,86 @@ def split_holdout(n, fraction, rng=None):
     return np.sort(perm[k:]), np.sort(perm[:k])
 
 
-def cross_validate(robot, data, k=5, rng=None, **kwargs) -> dict:
+def cross_validate(robot, data, k=5, rng=None, flagged=(), **kwargs) -> dict:
     """K-fold cross-validation of the held-out position error.
+
+    Parameters
+    ----------
+    flagged : sequence of int, rows (0-based) a calibration of all of ``data`` flagged as
+        outliers: still held out in their folds, but not part of the accuracy figure
 
     Returns
     -------
-    dict with ``folds`` (list of dicts with mean_mm, rms_mm, max_mm, n), and the pooled
-    ``mean_mm``, ``rms_mm``, ``max_mm`` over every held-out row
+    dict with ``folds`` (list of dicts with mean_mm, rms_mm, max_mm, n, each over the fold's
+    rows that are not flagged), the pooled ``mean_mm``, ``rms_mm``, ``max_mm``, ``n`` over
+    every held-out row that is not flagged (the accuracy figure), ``all`` (the same over
+    every row, flagged ones included) and ``flagged`` (how many)
     """
     rng = np.random.default_rng(rng)
     n = len(data)
     if not 2 <= k <= n:
         from ._errors import InputError
         raise InputError(f"--cv {k}: needs 2 <= K <= the number of rows ({n})")
+    good = np.ones(n, bool)
+    good[np.asarray(flagged, dtype=int)] = False
     folds = np.array_split(rng.permutation(n), k)
-    errs, out = [], []
+    errs = np.empty(n)
+    out = []
     for f in folds:
+        f = np.sort(f)
         train = np.setdiff1d(np.arange(n), f)
         res = calibrate(robot, data.subset(train), **kwargs)
-        e, _ = row_errors(res.robot, data.subset(np.sort(f)))
-        errs.append(e)
-        out.append({"n": int(len(f)), "mean_mm": float(e.mean() * 1e3),
-                    "rms_mm": float(np.sqrt(np.mean(e ** 2)) * 1e3), "max_mm": float(e.max() * 1e3)})
-    e = np.concatenate(errs)
-    return {"k": k, "folds": out, "mean_mm": float(e.mean() * 1e3),
-            "rms_mm": float(np.sqrt(np.mean(e ** 2)) * 1e3), "max_mm": float(e.max() * 1e3)}
+        errs[f], _ = row_errors(res.robot, data.subset(f))
+        out.append(_error_stats(errs[f[good[f]]]))
+    return {"k": k, "folds": out, **_error_stats(errs[good]), "all": _error_stats(errs),
+            "flagged": int(n - good.sum())}
+
+
+def _error_stats(e) -> dict:
+    """``n``, ``mean_mm``, ``rms_mm``, ``max_mm`` of position errors ``e`` (m; NaN when empty)."""
+    if not len(e):
+        return {"n": 0, "mean_mm": float("nan"), "rms_mm": float("nan"), "max_mm": float("nan")}
+    return {"n": int(len(e)), "mean_mm": float(e.mean() * 1e3), "rms_mm": float(np.sqrt(np.mean(e ** 2)) * 1e3),
+            "max_mm": float(e.max() * 1e3)}
+
+
+def workspace_limits(result):
+    """The joint ranges the predicted uncertainty covers: the robot's limits, except that a
+    joint which never moved in the fit data stays at its one value there.
+
+    What the parameters held for such a joint do where it moves is not in the data, nor in
+    the covariance: a figure over its whole range would leave that out (docs/uncertainty.md).
+
+    Returns
+    -------
+    limits : array, shape (n_joints, 2)
+    """
+    lim = np.array(result.robot.limits, dtype=float)
+    for j, v in result.held_joints.items():
+        lim[j] = v
+    return lim
 
 
 def predicted_workspace_error(result, n=2000, rng=None, limits=None) -> dict:
     """Predicted position uncertainty of a calibrated model over its workspace.
 
-    Draws ``n`` configurations uniformly within the joint limits (seeded) and evaluates
+    Draws ``n`` configurations uniformly within ``limits`` (default :func:`workspace_limits`:
+    the joint limits, a joint that never moved in the data at its value) and evaluates
     :func:`predicted_position_std` there.
 
     Returns
     -------
     dict with ``rms_mm`` (the RMS predicted position error), ``p50_mm``, ``p95_mm``,
-    ``max_mm`` and ``n``
+    ``max_mm``, ``n``, ``limits`` (shape (n_joints, 2), the ranges drawn from) and
+    ``held_joints`` (name -> value of each joint held at its one value in the data)
     """
     from ._simulate import random_configurations
+    held = {}
+    if limits is None:
+        limits = workspace_limits(result)
+        held = {result.robot.joint_names[j]: v for j, v in sorted(result.held_joints.items())}
     q = random_configurations(result.robot, n, rng, limits=limits)
     s = predicted_position_std(result, q) * 1e3
     return {"n": int(n), "rms_mm": float(np.sqrt(np.mean(s ** 2))), "p50_mm": float(np.median(s)),
-            "p95_mm": float(np.percentile(s, 95)), "max_mm": float(s.max())}
+            "p95_mm": float(np.percentile(s, 95)), "max_mm": float(s.max()),
+            "limits": np.asarray(limits, dtype=float).tolist(), "held_joints": held}

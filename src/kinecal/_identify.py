@@ -21,6 +21,7 @@ from ._errors import ComputationError, InputError
 from ._kinematics import identification_jacobian, rebind
 from ._model import Convention, Robot
 from ._transforms import left_jacobian_inverse, rotvec_from_matrix
+from ._validate import CONSTANT_JOINT
 
 METHODS = ("lm", "gauss-newton")
 LOSSES = ("linear", "huber", "soft_l1")
@@ -29,6 +30,10 @@ ILL_CONDITIONED = 1e3    # condition number of the column-scaled Jacobian that e
 OUTLIER_SCALE_FLOOR = 1e-3  # weighted residuals below this many assumed sigmas are never outliers
 WEAK_DIRECTION = 1e2     # ... and s_max / s_i above which direction i is named as weak
 SECOND_LOOK_TOL = 1.0 / WEAK_DIRECTION  # component a held column needs at the fitted model
+ROBUST_TUNING = {"huber": 1.345, "soft_l1": 1.0}  # f_scale over the residuals' robust scale
+ROBUST_ITERATIONS = 10   # robust fits at most, each at the scale of the one before's residuals
+MIN_EQUATIONS_PER_PARAMETER = 3  # fewer earns a warning (the scale rests on few dof)
+ROBUST_SCALE_TOL = 1e-3  # ... until the scale changes by less than this fraction
 
 
 # -- residuals ---------------------------------------------------------------------------------
@@ -249,7 +254,10 @@ class CalibrationResult:
     std_errors : dict name -> standard error (SI) of each identified parameter
     covariance, correlation : arrays, shape (p, p), over ``identified``
     rank, condition_number, singular_values : of the column-scaled Jacobian
-    sigma : float, the a-posteriori scale of the weighted residuals
+    sigma : float, the a-posteriori scale of the weighted residuals (the robust scale with a
+        robust loss): 1 where the assumed measurement sigmas are right
+    dof : int, residual degrees of freedom of the fit
+    held_joints : dict joint index -> value, joints that never moved in the data
     errors_before, errors_after : arrays, shape (M,), position error per row (m)
     outliers : tuple of int, 0-based row indices flagged as outliers
     warnings : tuple of str
@@ -289,6 +297,14 @@ class CalibrationResult:
     _predicted: dict = field(default_factory=dict, repr=False)  # predicted_workspace's results
     elapsed_s: float = 0.0
     used_rows: np.ndarray = None
+    dof: int = 0  # residual degrees of freedom: equations minus identified parameters
+    held_joints: dict = field(default_factory=dict)  # joint index -> the one value it had in the data
+
+    def intervals(self, level=0.95) -> dict:
+        """Half-widths of the ``level`` confidence intervals of the identified parameters
+        (SI): ``t_{dof}`` quantile times the standard error. With the scale estimated from
+        ``dof`` residual degrees of freedom, Student's t, not the normal, is the right law."""
+        return {n: student_t(level, self.dof) * se for n, se in self.std_errors.items()}
 
     @property
     def rms_mm(self):
@@ -309,6 +325,7 @@ class CalibrationResult:
         """Plain numbers (JSON-ready) of the fit."""
         used = self.used_rows if self.used_rows is not None else np.arange(len(self.errors_after))
         ea, eb = self.errors_after[used], self.errors_before[used]
+        ci = self.intervals(0.95)
         out = {
             "success": bool(self.success), "status": int(self.status), "message": self.message,
             "method": self.method, "loss": self.loss, "nfev": int(self.nfev),
@@ -320,13 +337,14 @@ class CalibrationResult:
             "max_mm": float(ea.max() * 1e3),
             "before_rms_mm": float(np.sqrt(np.mean(eb ** 2)) * 1e3),
             "before_mean_mm": float(eb.mean() * 1e3), "before_max_mm": float(eb.max() * 1e3),
-            "sigma": float(self.sigma), "outliers": [int(i) for i in self.outliers],
+            "sigma": float(self.sigma), "dof": int(self.dof), "outliers": [int(i) for i in self.outliers],
             "warnings": list(self.warnings), "registration": self.registration, "notes": list(self.notes),
             "elapsed_s": float(self.elapsed_s),
             "predicted": self.predicted_workspace(),
             "parameters": {n: {"value": float(self.robot.param(n)),
                                "correction": float(self.corrections[n]),
-                               **({"std_error": float(self.std_errors[n])} if n in self.std_errors else {})}
+                               **({"std_error": float(self.std_errors[n]), "ci95": float(ci[n])}
+                                  if n in self.std_errors else {})}
                            for n in self.identified},
         }
         aa = self.angle_errors_after[used]
@@ -334,6 +352,27 @@ class CalibrationResult:
             out["mean_deg"] = float(np.degrees(np.nanmean(aa)))
             out["max_deg"] = float(np.degrees(np.nanmax(aa)))
         return out
+
+
+def student_t(level, dof) -> float:
+    """The two-sided ``level`` quantile of Student's t with ``dof`` degrees of freedom
+    (the normal's where ``dof`` is 0, unknown)."""
+    from scipy.special import ndtri, stdtrit  # not scipy.stats: its import alone is slow
+    p = 0.5 + 0.5 * level
+    return float(stdtrit(dof, p) if dof > 0 else ndtri(p))
+
+
+def equations_warning(n_eq, p, per_pose):
+    """A warning when ``n_eq`` equations carry ``p`` parameters with fewer than
+    ``MIN_EQUATIONS_PER_PARAMETER`` each, with the pose count that would suffice; else None."""
+    if n_eq >= MIN_EQUATIONS_PER_PARAMETER * p:
+        return None
+    need = int(np.ceil(MIN_EQUATIONS_PER_PARAMETER * p / per_pose))
+    dof = n_eq - p
+    return (f"few equations: {n_eq} for {p} parameters ({n_eq / p:.2g} per parameter, {dof} residual "
+            f"degrees of freedom): the noise scale is poorly known, so the 95% intervals are "
+            f"{student_t(0.95, dof) / student_t(0.95, 0):.2g}x the normal ones (Student t) and "
+            f"the fit may follow the noise; {need} poses would give {MIN_EQUATIONS_PER_PARAMETER} per parameter")
 
 
 # -- registration ------------------------------------------------------------------------------
@@ -391,6 +430,28 @@ def robust_sigma(r, data):
     """MAD-based scale of the weighted residuals (1 where the assumed sigmas are right)."""
     s = 1.4826 * np.median(np.abs(r - np.median(r)))
     return float(s) if s > 0 else float(np.sqrt(np.mean(r ** 2)) or 1.0)
+
+
+def influence(r, loss, f_scale):
+    """The influence ``psi(r)`` of a robust loss and its derivative ``psi'(r)``, per residual.
+
+    scipy's losses ``rho(z)``, ``z = (r / c)^2``, ``c = f_scale``: the cost is
+    ``c^2 rho(z) / 2``, so ``psi = rho'(z) r`` and ``psi' = rho'(z) + 2 z rho''(z)``.
+    Huber: ``psi = r`` inside ``c``, ``c sign(r)`` outside (``psi'`` 1 and 0); soft-L1:
+    ``psi = r / sqrt(1 + z)``, ``psi' = (1 + z)^-3/2``. The linear loss: ``psi = r``, 1.
+
+    Returns
+    -------
+    psi, dpsi : arrays, the shape of ``r``
+    """
+    r = np.asarray(r, dtype=float)
+    z = (r / f_scale) ** 2
+    if loss == "huber":
+        inside = z <= 1.0
+        return np.where(inside, r, f_scale * np.sign(r)), inside.astype(float)
+    if loss == "soft_l1":
+        return r / np.sqrt(1.0 + z), (1.0 + z) ** -1.5
+    return r.copy(), np.ones_like(r)
 
 
 def flag_outliers(r, data, sigma, p_quantile=0.9999):
@@ -539,7 +600,8 @@ def calibrate(robot: Robot, data, *, fix=(), free=None, method="lm", loss="linea
         outliers=tuple(int(i) for i in result["outliers"]), method=method, loss=loss,
         warnings=tuple(warns), weak_directions=result["weak"], registration=registration,
         notes=tuple(result.get("notes", ())),
-        elapsed_s=time.perf_counter() - t0, used_rows=result.get("used_rows"))
+        elapsed_s=time.perf_counter() - t0, used_rows=result.get("used_rows"), dof=result["dof"],
+        held_joints={int(j): float(data.q[0, j]) for j in np.flatnonzero(np.ptp(data.q, axis=0) < CONSTANT_JOINT)})
 
 
 def _gauss_newton(fun, jac, x, max_iter, tol=1e-13):
@@ -634,6 +696,9 @@ def _solve(nominal, start, data, candidates, held_given, method, loss, s_len, s_
         raise InputError(f"{data.source}: {len(data)} rows give {n_rows} equations for "
                          f"{len(idx)} identifiable parameters; a fit needs more equations than "
                          "parameters (measure more poses or --fix more)")
+    dof = n_rows - len(idx)  # residual degrees of freedom
+    # a fit's residuals are smaller than the noise by sqrt((m - p) / m): scales undo that
+    inflate = np.sqrt(n_rows / dof)
 
     def values(xs):
         x = x_start.copy()
@@ -689,11 +754,19 @@ def _solve(nominal, start, data, candidates, held_given, method, loss, s_len, s_
         sol = solve("linear", 1.0)
         nfev, njev = sol.nfev, (sol.njev or 0)
         if loss != "linear":
-            rr = sol.fun[:n_rows]
-            scale = robust_sigma(rr, data)
-            sol = solve(loss, 1.345 * scale if loss == "huber" else scale)
-            nfev += sol.nfev
-            njev += sol.njev or 0
+            # the scale of the first (plain) fit's residuals is pulled up by the outliers:
+            # re-estimated from each robust fit's residuals until it settles
+            scale = robust_sigma(sol.fun[:n_rows], data) * inflate
+            for _ in range(ROBUST_ITERATIONS):
+                f_scale = ROBUST_TUNING[loss] * scale
+                sol = solve(loss, f_scale)
+                nfev += sol.nfev
+                njev += sol.njev or 0
+                new = robust_sigma(sol.fun[:n_rows], data) * inflate
+                settled = abs(new - scale) <= ROBUST_SCALE_TOL * scale
+                scale = new
+                if settled:
+                    break
         xs = sol.x
         status, message = int(sol.status), str(sol.message)
         success = sol.status > 0
@@ -730,12 +803,9 @@ def _solve(nominal, start, data, candidates, held_given, method, loss, s_len, s_
     check_fit(calibrated, data, method, nfev, nominal)
     r, J = residuals(calibrated, data)
     J = J[:, idx]
-    dof = max(n_rows - len(idx), 1)
     sigma_ls = float(np.sqrt(np.sum(r ** 2) / dof))
-    # a fit's residuals are smaller than the noise by sqrt((m - p) / m): undo that
     # Each block (positions, orientations) is judged at its own scale: the sigmas given for
     # the two may be off by different factors (a pendant's rounding, a --sigma-mm too small)
-    inflate = np.sqrt(n_rows / dof)
     blocks = np.split(r, [3 * len(data)])
     scaled = []
     for b in blocks:
@@ -747,22 +817,28 @@ def _solve(nominal, start, data, candidates, held_given, method, loss, s_len, s_
         scaled.append(b / max(s_b, OUTLIER_SCALE_FLOOR))
     outliers = (flag_outliers(np.concatenate(scaled), data, 1.0, outlier_quantile)
                 if n_rows > len(idx) + 3 else np.array([], dtype=int))
-    if loss != "linear" and len(outliers):
-        inl = np.ones(len(data), bool)
-        inl[outliers] = False
-        mask = np.concatenate([np.repeat(inl, 3), np.repeat(inl[data.has_rotation], 3)])
-        Jc, rc = J[mask], r[mask]
-        sigma = float(np.sqrt(np.sum(rc ** 2) / max(len(rc) - len(idx), 1)))
-    else:
-        Jc, sigma = J, sigma_ls
-    H = Jc.T @ Jc
+    H = J.T @ J
     if pw is not None:
         H = H + np.diag(pw ** 2)
-    cov = sigma ** 2 * np.linalg.pinv(H)
+    if loss != "linear":
+        # an M-estimator's covariance (Huber 1981, sec. 7.6): K^2 [sum psi^2 / (m - p)] /
+        # [mean psi']^2 (J^T J)^-1, psi the loss's influence at the fit's residuals and scale
+        psi, dpsi = influence(r, loss, f_scale)
+        mean_d = max(float(np.mean(dpsi)), 1e-12)
+        K = 1.0 + len(idx) / n_rows * float(np.var(dpsi)) / mean_d ** 2
+        var_scale = K ** 2 * float(np.sum(psi ** 2)) / dof / mean_d ** 2
+        sigma = scale  # the robust scale of the residuals: the noise the inliers show
+    else:
+        sigma = sigma_ls
+        var_scale = sigma ** 2
+    cov = var_scale * np.linalg.pinv(H)
     se = np.sqrt(np.clip(np.diag(cov), 0, None))
     with np.errstate(invalid="ignore", divide="ignore"):
         corr = cov / np.outer(se, se)
     warns = list(data_warns)
+    few = equations_warning(n_rows, len(idx), 6 if data.n_rotation else 3)
+    if few:
+        warns.append(f"{data.source}: {few}")
     if ident.weak_directions:
         dirs = "; ".join(" + ".join(f"{v:+.2f} {k}" for k, v in d.items()) for d in ident.weak_directions[:3])
         warns.append(f"poorly conditioned (condition number {ident.condition_number:.3g}): weak directions {dirs}")
@@ -774,4 +850,4 @@ def _solve(nominal, start, data, candidates, held_given, method, loss, s_len, s_
                            for n, why in ident.unidentifiable.items()}, "std_errors": dict(zip(ident.identified, se)),
             "covariance": cov, "correlation": corr, "rank": ident.rank, "cond": ident.condition_number,
             "singular_values": ident.singular_values, "sigma": sigma, "outliers": outliers,
-            "warnings": warns, "weak": ident.weak_directions}
+            "warnings": warns, "weak": ident.weak_directions, "dof": dof}
