@@ -97,7 +97,7 @@ def test_report_has_every_section_and_held_out_numbers(seed_case, seed_html):
 def test_embedded_images_are_png(seed_html):
     from PIL import Image
     images = _images(seed_html)
-    assert len(images) == 4  # errors, histogram, position residuals, singular values
+    assert len(images) == 5  # errors, histogram, position residuals, singular values, correlation
     for png in images:
         assert png[:8] == b"\x89PNG\r\n\x1a\n"
         with Image.open(io.BytesIO(png)) as im:
@@ -179,7 +179,7 @@ def test_write_report_file(seed_case, tmp_path):
     write_report(path, result, holdout=held_data, data=fit_data)
     text = path.read_text(encoding="utf-8")
     assert text.startswith("<!DOCTYPE html>") and text.rstrip().endswith("</html>")
-    assert len(_images(text)) == 4
+    assert len(_images(text)) == 5
     assert os.listdir(tmp_path) == ["report.html"]
 
 
@@ -206,7 +206,7 @@ def test_a_failing_picture_leaves_the_others(seed_case, monkeypatch):
 
     monkeypatch.setattr(_plot, "plot_histogram", broken)
     text = render_report(result, holdout=held_data, data=fit_data)
-    assert len(_images(text)) == 3
+    assert len(_images(text)) == 4
     warnings = _section(text, "warnings")
     assert "Error histogram" in warnings and "no ink" in warnings
 
@@ -243,7 +243,7 @@ def test_general_chain_full_pose_with_outliers(chain_case, tmp_path):
     write_report(path, result, data=data)
     text = path.read_text(encoding="utf-8")
     assert '<section id="dh"' not in text  # a general chain has no DH table
-    assert len(_images(text)) == 5  # errors, histogram, position and orientation residuals, sv
+    assert len(_images(text)) == 6  # errors, histogram, position and orientation residuals, sv, correlation
     assert "fit poses, orientation (deg)" in _section(text, "summary")
     res = _section(text, "residuals")
     assert "rx (deg)" in res and "rz (deg)" in res
@@ -276,7 +276,7 @@ def test_report_leaves_pyplot_alone(seed_case):
     result, fit_data, held_data = seed_case
     before = plt.get_fignums()
     text = render_report(result, holdout=held_data, data=fit_data)
-    assert len(_images(text)) == 4
+    assert len(_images(text)) == 5
     assert plt.get_fignums() == before
     ax = _plot.plot_errors(result)  # pyplot in use: a pyplot figure, shown in the user's backend
     assert ax.figure.number in plt.get_fignums()

@@ -235,14 +235,17 @@ def _num(v, digits=4):
 
 
 def parameter_table(result) -> str:
-    """Identified parameters: nominal, identified, correction, standard error (mm or deg)."""
+    """Identified parameters: nominal, identified, correction, standard error and the 95 %
+    interval's half-width (Student t, ``result.dof``), in mm or deg."""
     rows = []
+    ci = result.intervals(0.95)
     for n in result.identified:
         unit, f = unit_of(result.nominal, n)
-        se = result.std_errors.get(n)
+        se, h = result.std_errors.get(n), ci.get(n)
         rows.append([n, _num(result.nominal.param(n) * f), _num(result.robot.param(n) * f),
-                     _num(result.corrections[n] * f, 4), _num(None if se is None else se * f, 4), unit])
-    return format_table(["parameter", "nominal", "identified", "correction", "std error", "unit"], rows)
+                     _num(result.corrections[n] * f, 4), _num(None if se is None else se * f, 4),
+                     _num(None if h is None else h * f, 4), unit])
+    return format_table(["parameter", "nominal", "identified", "correction", "std error", "95% +-", "unit"], rows)
 
 
 def held_table(result) -> str:
@@ -303,6 +306,7 @@ def cmd_calibrate(args):
     from ._identify import calibrate
     from ._io import write_atomic
     from ._robotfile import dumps_robot
+    from ._trust import verdict
 
     if args.holdout is not None:
         _check_fraction(args.holdout, "--holdout")
@@ -354,11 +358,16 @@ def cmd_calibrate(args):
         summary.update(holdout_errors(robot, res.robot, held))
         summary["holdout_fraction"] = args.holdout
         summary["holdout_rows"] = [int(i) for i in ho_idx]
+    cv = None
     if args.cv:
         with progress(f"cross-validating: {args.cv} folds of {len(fit)} rows"):
-            cv = cross_validate(robot, fit, k=args.cv, rng=seed, **kwargs)
-        summary.update({"cv_k": cv["k"], "cv_mean_mm": cv["mean_mm"], "cv_rms_mm": cv["rms_mm"],
-                        "cv_max_mm": cv["max_mm"], "cv_folds": cv["folds"]})
+            cv = cross_validate(robot, fit, k=args.cv, rng=seed, flagged=res.outliers, **kwargs)
+        # the accuracy figure is that of the rows not flagged; all rows' beside it
+        summary.update({"cv_k": cv["k"], "cv_n": cv["n"], "cv_mean_mm": cv["mean_mm"], "cv_rms_mm": cv["rms_mm"],
+                        "cv_max_mm": cv["max_mm"], "cv_folds": cv["folds"], "cv_flagged": cv["flagged"],
+                        **{f"cv_all_{k}": cv["all"][k] for k in ("mean_mm", "rms_mm", "max_mm")}})
+    level, reasons = verdict(res, cv)
+    summary["verdict"] = {"level": level, "reasons": reasons}
     prov = provenance(args, [("data", args.data), ("robot", args.robot)], seed=seed)
     calib = {k: summary[k] for k in ("rank", "rms_mm", "mean_mm", "max_mm", "method", "loss", "model")}
     calib.update({"n": len(fit), "identified": list(res.identified),
@@ -370,19 +379,20 @@ def cmd_calibrate(args):
     if args.report:
         from ._report import write_report
         with progress("writing the report"):
-            write_report(args.report, res, holdout=held, data=fit, provenance=prov)
+            write_report(args.report, res, holdout=held, data=fit, provenance=prov, cv=cv)
     write_atomic(args.out, robot_text)
     for w in res.warnings:
         warn(_rows_of_file(w, fit_idx))
     if args.json:
         print_json(summary)
     else:
-        print(calibration_text(args, robot, fit, res, summary))
+        print(calibration_text(args, robot, fit, res, summary, cv))
     return 0
 
 
-def calibration_text(args, robot, fit, res, summary) -> str:
+def calibration_text(args, robot, fit, res, summary, cv=None) -> str:
     """The human output of ``calibrate``: parameters, held ones, errors, what was written."""
+    from ._trust import cv_text, format_verdict, predicted_text, sigma_line
     s = summary
     out = [f"kinecal calibrate: {len(fit)} rows of {args.data}"
            f"{f' ({fit.n_rotation} with orientation)' if fit.n_rotation else ''}, robot {robot.name}, "
@@ -404,13 +414,11 @@ def calibration_text(args, robot, fit, res, summary) -> str:
         out.append(f"held-out rows ({s['holdout_n']}, seed {s['seed']}): mean {s['holdout_before_mean_mm']:.4f}"
                    f" -> {s['holdout_mean_mm']:.4f} mm, max {s['holdout_before_max_mm']:.4f} -> "
                    f"{s['holdout_max_mm']:.4f} mm")
-    if "cv_k" in s:
-        out.append(f"{s['cv_k']}-fold cross-validation (seed {s['seed']}): mean {s['cv_mean_mm']:.4f} mm, "
-                   f"rms {s['cv_rms_mm']:.4f} mm, max {s['cv_max_mm']:.4f} mm")
-    pw = s["predicted"]
-    out.append(f"predicted uncertainty of the calibrated model over the workspace ({pw['n']} poses within "
-               f"the limits, seed {pw['seed']}): rms {pw['rms_mm']:.4f} mm, 95% {pw['p95_mm']:.4f} mm, "
-               f"max {pw['max_mm']:.4f} mm")
+    if cv is not None:
+        out.append(cv_text(cv, s.get("seed")))
+    out.append(predicted_text(s["predicted"]))
+    out.append(sigma_line(res, fit))
+    out.append(format_verdict(s["verdict"]["level"], s["verdict"]["reasons"]))
     out.append(f"wrote {args.out}" + (f" and {args.report}" if args.report else ""))
     return "\n".join(out)
 

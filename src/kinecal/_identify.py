@@ -370,9 +370,9 @@ def equations_warning(n_eq, p, per_pose):
     need = int(np.ceil(MIN_EQUATIONS_PER_PARAMETER * p / per_pose))
     dof = n_eq - p
     return (f"few equations: {n_eq} for {p} parameters ({n_eq / p:.2g} per parameter, {dof} residual "
-            f"degrees of freedom): the noise scale is poorly known, so the 95% intervals are "
-            f"{student_t(0.95, dof) / student_t(0.95, 0):.2g}x the normal ones (Student t) and "
-            f"the fit may follow the noise; {need} poses would give {MIN_EQUATIONS_PER_PARAMETER} per parameter")
+            f"degrees of freedom): the fit may follow the noise, and the noise scale rests on few "
+            f"residuals (the 95% intervals use Student t: {student_t(0.95, dof) / student_t(0.95, 0):.3g}x "
+            f"the normal ones); {need} poses would give {MIN_EQUATIONS_PER_PARAMETER} per parameter")
 
 
 # -- registration ------------------------------------------------------------------------------

@@ -198,6 +198,30 @@ def plot_singular_values(result, ax=None):
     return ax
 
 
+def plot_correlation(result, ax=None, n_named=3):
+    """Correlation of the identified parameters' estimates as a matrix (-1 blue .. +1 red),
+    the ``n_named`` strongest pairs named in the title.
+
+    Returns
+    -------
+    ax : matplotlib Axes
+    """
+    from ._report import correlated_pairs
+    ax = new_axes(figsize=(FIGSIZE[0], FIGSIZE[1])) if ax is None else ax
+    c = np.nan_to_num(np.asarray(result.correlation, dtype=float))
+    names = list(result.identified)
+    im = ax.imshow(c, cmap="RdBu_r", vmin=-1.0, vmax=1.0, interpolation="nearest")
+    k = np.arange(len(names))
+    small = 6 if len(names) > 20 else 7
+    ax.set_xticks(k, names, rotation=90, fontsize=small)
+    ax.set_yticks(k, names, fontsize=small)
+    ax.figure.colorbar(im, ax=ax, shrink=0.85, label="correlation")
+    top = correlated_pairs(result, 0.0)[:n_named]
+    ax.set_title("strongest: " + ", ".join(f"{a}/{b} {r:+.2f}" for a, b, r in top) if top
+                 else "Correlation of the estimates", fontsize=8)
+    return ax
+
+
 def png_bytes(ax, dpi=100) -> bytes:
     """The figure holding ``ax`` as PNG bytes (the figure is closed if pyplot owns it)."""
     import io

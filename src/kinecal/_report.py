@@ -27,6 +27,7 @@ from ._io import sha256_file
 from ._kinematics import forward_kinematics
 from ._model import Convention, dh_rows
 from ._transforms import rotvec_from_matrix
+from ._trust import cv_text, predicted_text, sigma_line, verdict
 
 MM = 1e3
 DEG = np.degrees(1.0)
@@ -144,7 +145,14 @@ def _scale(robot, name):
 
 
 # -- sections ----------------------------------------------------------------------------------
-def _summary_section(result, errs, holdout):
+def _verdict_section(result, cv):
+    level, reasons = verdict(result, cv)
+    cls = {"trust": "ok", "check": "warn", "do not use": "bad"}[level]
+    return (f'<section id="verdict" class="{cls}"><p><strong>Verdict: {_e(level)}</strong> '
+            f'({_e("; ".join(reasons))})</p></section>')
+
+
+def _summary_section(result, errs, holdout, data=None, cv=None):
     groups = [("fit", errs["fit_before"], errs["fit_after"], errs["fit_before_ang"], errs["fit_after_ang"])]
     if holdout is not None:
         groups.append(("held out", errs["held_before"], errs["held_after"], errs["held_before_ang"],
@@ -172,13 +180,13 @@ def _summary_section(result, errs, holdout):
         ("condition number", _num(result.condition_number, 2) + " (column-scaled Jacobian)"),
         ("method", f"{_e(result.method)}, loss {_e(result.loss)}, {int(result.nfev)} evaluations, "
                    f"{'converged' if result.success else 'not converged'}: {_e(result.message)}"),
-        ("a-posteriori sigma", _num(result.sigma, 3) + " (1 when the assumed measurement noise is right)"),
+        ("a-posteriori sigma", _e(sigma_line(result, data))),
         ("outliers", str(len(result.outliers))),
     ]
-    pw = result.predicted_workspace()
-    facts.append(("predicted uncertainty", f"rms {_num(pw['rms_mm'], 4)} mm, 95% {_num(pw['p95_mm'], 4)} mm, "
-                  f"max {_num(pw['max_mm'], 4)} mm of the calibrated model's position over {pw['n']} "
-                  f"poses within the limits (seed {pw['seed']}), from the covariance"))
+    if cv is not None:
+        facts.append(("cross-validation", _e(cv_text(cv)).replace("\n", "<br>")))
+    facts.append(("predicted uncertainty", _e(predicted_text(result.predicted_workspace()))
+                  + " of the calibrated model's position, from the covariance"))
     for note in result.notes:
         facts.append(("note", _e(note)))
     if result.registration:
@@ -196,25 +204,31 @@ def _summary_section(result, errs, holdout):
 def _parameter_section(result):
     robot, nominal = result.robot, result.nominal
     rows = []
+    ci = result.intervals(0.95)
     for name in robot.param_names:
         s = _scale(robot, name)
         ident = name in result.identified
         se = result.std_errors.get(name) if ident else None
+        h = ci.get(name) if ident else None
         status = "identified" if ident else "held: " + _e(result.unidentifiable.get(name, "fixed"))
         if not ident and result.corrections[name] != 0.0:
             # only the closed-form start moves a held parameter (a base or tool angle re-expressed)
             status += "; value set by the starting registration" if result.registration else "; value changed"
         rows.append(([f"<code>{_e(name)}</code>", _unit(robot, name), _num(nominal.param(name) * s),
                       _num(robot.param(name) * s), _num(result.corrections[name] * s),
-                      _num(se * s if se is not None else None), status], "" if ident else "held"))
-    table = _table(["parameter", "unit", "nominal", "identified", "correction", "std. error", "status"],
+                      _num(se * s if se is not None else None), _num(h * s if h is not None else None),
+                      status], "" if ident else "held"))
+    table = _table(["parameter", "unit", "nominal", "identified", "correction", "std. error", "95% &plusmn;",
+                    "status"],
                    rows, "numbers params")
     n_held = len(robot.param_names) - len(result.identified)
     return (f'<section id="parameters"><h2>Parameters</h2>'
             f'<p>Every parameter of the chain, base first and tool last: {len(result.identified)} '
             f'identified, {n_held} held at their nominal values (with the reason). Lengths in mm, '
             f'angles in degrees; the standard error is from the covariance '
-            f'<code>&sigma;&sup2;(J&#7488;J)&#8314;</code> of the identified set.</p>{table}</section>')
+            f'<code>&sigma;&sup2;(J&#7488;J)&#8314;</code> of the identified set (an M-estimator\'s with a '
+            f'robust loss); the 95 % interval is &plusmn; the Student-t quantile of {result.dof} degrees '
+            f'of freedom times it.</p>{table}</section>')
 
 
 def _dh_section(result):
@@ -277,6 +291,11 @@ def _identifiability_section(result):
                         + "</li>" for d in result.weak_directions)
         parts.append(f"<p>Weak directions (right singular vectors of the smallest singular values):</p>"
                      f"<ul>{items}</ul>")
+    top = correlated_pairs(result, 0.0)[:3]
+    if top:
+        parts.append("<p>Strongest correlations of the estimates: "
+                     + ", ".join(f"<code>{_e(a)}</code> / <code>{_e(b)}</code> {r:+.3f}" for a, b, r in top)
+                     + " (the picture <em>Correlation of the estimates</em> shows them all).</p>")
     pairs = correlated_pairs(result)[:12]
     if pairs:
         rows = [[f"<code>{_e(a)}</code>", f"<code>{_e(b)}</code>", f"{r:+.4f}"] for a, b, r in pairs]
@@ -400,6 +419,13 @@ def _pictures(result, holdout, data):
     specs.append(("Singular values", "Column-scaled identification Jacobian of the identified "
                   "parameters; a value far below the others is a direction the poses hardly see.",
                   lambda ax: _plot.plot_singular_values(result, ax)))
+    if len(result.identified) >= 2:
+        top = correlated_pairs(result, 0.0)[:3]
+        specs.append(("Correlation of the estimates",
+                      "Correlation of the identified parameters' estimates, -1 (blue) to +1 (red); "
+                      "strongest pairs: " + ", ".join(f"{a} / {b} ({r:+.3f})" for a, b, r in top)
+                      + ". Near +-1, only the pair's combination is determined.",
+                      lambda ax: _plot.plot_correlation(result, ax)))
     pics, failed = [], []
     for title, caption, draw in specs:
         try:
@@ -448,6 +474,8 @@ figcaption{font-size:12px;color:#5a6272;text-align:center;margin-top:2px}
 .pair{display:flex;gap:30px;flex-wrap:wrap}
 .warn{background:#fff6e5;border-left:4px solid #e0a020;padding:2px 12px}
 .warn h2{border:none;margin-top:8px}
+#verdict{padding:4px 12px;margin:10px 0;border-left:4px solid}#verdict.ok{background:#eaf6ec;border-color:#2e8b3e}
+#verdict.warn{border-color:#e0a020}#verdict.bad{background:#fdecec;border-color:#c0392b}
 code{font-family:ui-monospace,"DejaVu Sans Mono",monospace;font-size:12px}
 table.files code{word-break:break-all}
 @media (max-width:1180px){.grid{grid-template-columns:1fr}}
@@ -455,7 +483,7 @@ table.files code{word-break:break-all}
 """
 
 
-def render_report(result, *, holdout=None, data=None, provenance=None) -> str:
+def render_report(result, *, holdout=None, data=None, provenance=None, cv=None) -> str:
     """The report's HTML text (see :func:`write_report`)."""
     robot = result.robot
     n = len(result.errors_after)
@@ -471,7 +499,8 @@ def render_report(result, *, holdout=None, data=None, provenance=None) -> str:
     body = [f"<h1>Calibration report: {_e(robot.name)}</h1>",
             f'<p class="sub">{n} fit poses{held}; {len(result.identified)} of {len(robot.param_names)} '
             f'parameters identified. Lengths in mm, angles in degrees.</p>',
-            _warning_section(result, notes), _summary_section(result, errs, holdout),
+            _verdict_section(result, cv), _warning_section(result, notes),
+            _summary_section(result, errs, holdout, data, cv),
             _picture_section(pics, notes), _parameter_section(result), _dh_section(result),
             _residual_section(result, data, holdout), _identifiability_section(result),
             _outlier_section(result, data, errs), _provenance_section(result, data, holdout, provenance)]
@@ -481,7 +510,7 @@ def render_report(result, *, holdout=None, data=None, provenance=None) -> str:
             f"<body><main>{''.join(body)}</main></body></html>\n")
 
 
-def write_report(path, result, *, holdout=None, data=None, provenance=None) -> None:
+def write_report(path, result, *, holdout=None, data=None, provenance=None, cv=None) -> None:
     """Write the calibration report: one self-contained HTML file, written atomically.
 
     Parameters
@@ -493,10 +522,12 @@ def write_report(path, result, *, holdout=None, data=None, provenance=None) -> N
     provenance : mapping, optional: ``files`` (a list of paths or of ``{path, sha256, role}``,
         or a mapping role -> path), ``seed``, ``version``, ``command`` (str or list),
         ``date``; other keys are shown as they are
+    cv : dict, optional, a :func:`kinecal.cross_validate` of the fit (its figures in the summary
+        and the verdict)
 
     The whole text is built before anything is written, so a failure leaves no file and an
     earlier report as it was.
     """
     from ._io import write_atomic
-    text = render_report(result, holdout=holdout, data=data, provenance=provenance)
+    text = render_report(result, holdout=holdout, data=data, provenance=provenance, cv=cv)
     write_atomic(path, text)
