@@ -33,7 +33,7 @@ SECOND_LOOK_TOL = 1.0 / WEAK_DIRECTION  # component a held column needs at the f
 ROBUST_TUNING = {"huber": 1.345, "soft_l1": 1.0}  # f_scale over the residuals' robust scale
 ROBUST_ITERATIONS = 10   # robust fits at most, each at the scale of the one before's residuals
 MIN_EQUATIONS_PER_PARAMETER = 3  # fewer earns a warning (the scale rests on few dof)
-ROBUST_SCALE_TOL = 1e-3  # ... until the scale changes by less than this fraction
+ROBUST_SCALE_TOL = 1e-2  # ... until the scale changes by less than this fraction
 
 
 # -- residuals ---------------------------------------------------------------------------------

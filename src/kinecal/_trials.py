@@ -6,8 +6,10 @@ import warnings
 
 import numpy as np
 
-from ._identify import calibrate
+from ._evaluate import cross_validate
+from ._identify import calibrate, identifiability
 from ._kinematics import forward_kinematics
+from ._robotfile import load_robot
 from ._simulate import random_configurations, simulate_measurements, tracker_cell
 
 
@@ -69,8 +71,6 @@ def uncertainty_trial(seed, *, case="ur5", poses=60, outliers=0, outlier_size=5e
     real held-out rms measurement error ``held_mm`` (fresh noisy rows, no outliers) and, with
     ``cv``, the cross-validated ``cv_mm`` (rows not flagged) and ``cv_all_mm``; ``result``
     """
-    from ._evaluate import cross_validate
-    from ._robotfile import load_robot
     spec = CASES[case]
     rng = np.random.default_rng(seed)
     if case == "ur10e":
@@ -80,7 +80,6 @@ def uncertainty_trial(seed, *, case="ur5", poses=60, outliers=0, outlier_size=5e
     q_ref = random_configurations(given, max(poses, 60), rng)
     probe = simulate_measurements(given, q_ref, rng)
     free = [n for n in given.param_names if not n.startswith(tuple(f"{f}." for f in spec["fix"]))]
-    from ._identify import identifiability
     names = list(identifiability(given, probe, free).identified)
     angle = np.array([given.is_angle[given.index(n)] for n in names])
     frame = np.array([n.startswith(("base.", "tool.")) for n in names])
@@ -112,6 +111,33 @@ def uncertainty_trial(seed, *, case="ur5", poses=60, outliers=0, outlier_size=5e
     truth = np.array([actual.param(n) for n in ident])
     est = np.array([res.robot.param(n) for n in ident])
     se = np.array([res.std_errors[n] for n in ident])
-    out.update(err=est - truth, z=(est - truth) / se, dof=getattr(res, "dof", None),
+    out.update(err=est - truth, z=(est - truth) / se, dof=res.dof,
                half95=np.array([res.intervals()[n] for n in ident]))
+    return out
+
+
+def summarise_trials(trials, clean_real=None) -> dict:
+    """What replicates of :func:`uncertainty_trial` say about the figures' honesty.
+
+    Returns
+    -------
+    dict with ``z2`` (mean z^2), ``cover`` (fraction of 95 % intervals holding the truth),
+    ``cover_normal`` (the same with normal quantiles), ``pred_real`` (rms predicted over rms
+    real error), ``real_mm``, ``pred_mm``; ``real_clean`` (real rms over ``clean_real``) where
+    given; ``cv_held``, ``cv_all_held`` (cross-validated rms over the real held-out rms)
+    where the trials cross-validated
+    """
+    z = np.concatenate([t["z"] for t in trials])
+    cover = np.concatenate([np.abs(t["err"]) <= t["half95"] for t in trials])
+    pred = np.sqrt(np.mean([t["predicted_mm"] ** 2 for t in trials]))
+    real = np.sqrt(np.mean([t["real_mm"] ** 2 for t in trials]))
+    out = {"z2": float(np.mean(z ** 2)), "cover": float(np.mean(cover)),
+           "cover_normal": float(np.mean(np.abs(z) <= 1.959963984540054)), "pred_real": float(pred / real),
+           "real_mm": float(real), "pred_mm": float(pred)}
+    if clean_real:
+        out["real_clean"] = float(real / clean_real)
+    if "cv_mm" in trials[0]:
+        held = np.sqrt(np.mean([t["held_mm"] ** 2 for t in trials]))
+        out["cv_held"] = float(np.sqrt(np.mean([t["cv_mm"] ** 2 for t in trials])) / held)
+        out["cv_all_held"] = float(np.sqrt(np.mean([t["cv_all_mm"] ** 2 for t in trials])) / held)
     return out

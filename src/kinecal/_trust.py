@@ -8,12 +8,12 @@ from __future__ import annotations
 
 import numpy as np
 
+from ._identify import MIN_EQUATIONS_PER_PARAMETER
+
 SIGMA_CHECK = 2.0          # a-posteriori sigma above this: more noise than assumed, or model errors
-SIGMA_BAD = 10.0           # residuals this many times the assumed noise: the model misses the data
 BAD_FRACTION = 0.25        # flagged rows beyond this fraction: the fit's rows are not one population
 CV_CHECK = 1.5             # cross-validated rms over the fit's beyond this: the fit follows its rows
 CV_BAD = 3.0
-FEW_PER_PARAMETER = 1.5    # equations per parameter below this: nothing to judge the fit by
 
 
 def verdict(result, cv=None) -> tuple:
@@ -33,16 +33,15 @@ def verdict(result, cv=None) -> tuple:
     p = len(result.identified)
     n_eq = result.dof + p
     per = n_eq / p if p else np.inf
-    if per < FEW_PER_PARAMETER:
-        bad.append(f"only {per:.2g} equations per parameter")
-    elif per < 3:
+    if per < MIN_EQUATIONS_PER_PARAMETER:  # the figures stay honest (Student t), the model is weak
         check.append(f"few equations ({per:.2g} per parameter)")
     s = float(result.sigma)
-    if s > SIGMA_BAD:
-        bad.append(f"the residuals are {s:.3g}x the assumed noise (the model misses the data)")
-    elif s > SIGMA_CHECK:
-        check.append(f"the residuals are {s:.3g}x the assumed noise: more noise than assumed, or "
-                     "errors the model cannot represent (then the predicted uncertainty is optimistic)")
+    if s > SIGMA_CHECK:
+        # the figures use the residuals' own scale, so a noise given too small does not make
+        # them wrong; errors the model cannot represent do (they are not noise)
+        check.append(f"the residuals are {s:.3g}x the assumed noise: more noise than assumed "
+                     "(--sigma-mm), or errors the model cannot represent (then the predicted "
+                     "uncertainty is optimistic)")
     n_out = len(result.outliers)
     n_rows = len(result.errors_after)
     if n_out > BAD_FRACTION * n_rows:
