@@ -136,7 +136,7 @@ def test_cli_joint_that_never_moves_and_few_poses(capsys, tmp_path):
     rc, out, err = _calibrate(capsys, tmp_path, _simulated_csv(tmp_path / "d.csv", frozen=3))
     assert rc == 0, err
     assert "q4 at 0.25 as in the data (it never moved" in out
-    assert "verdict: check (" in out and "joint q4 never moved" in out
+    assert "verdict: check (joint q4 never moved: its held parameters are unknown where it moves)" in out
     rc, out, err = _calibrate(capsys, tmp_path, _simulated_csv(tmp_path / "f.csv", poses=9))
     assert rc == 0, err
     assert "few equations: 27 for 20 parameters" in err and "20 poses would give 3 per parameter" in err

@@ -50,7 +50,7 @@ def verdict(result, cv=None) -> tuple:
         check.append(f"{n_out} outliers pull the least-squares fit (--loss huber or --drop-outliers)")
     if result.held_joints:
         names = ", ".join(result.robot.joint_names[j] for j in sorted(result.held_joints))
-        check.append(f"joint {names} never moved: the model is known only at its one value")
+        check.append(f"joint {names} never moved: its held parameters are unknown where it moves")
     if result.weak_directions:
         check.append(f"poorly conditioned (condition number {result.condition_number:.3g})")
     if cv is not None:
