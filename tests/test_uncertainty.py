@@ -141,3 +141,28 @@ def test_cli_joint_that_never_moves_and_few_poses(capsys, tmp_path):
     assert rc == 0, err
     assert "few equations: 27 for 20 parameters" in err and "20 poses would give 3 per parameter" in err
     assert "verdict: check (few equations (1.4 per parameter))" in out
+
+
+@pytest.mark.parametrize("loss", ["huber", "soft_l1", "linear"])
+def test_influence_is_the_derivative_of_scipys_loss(loss):
+    """psi = d/dr of the cost c^2 rho((r / c)^2) / 2 that least_squares minimises, and psi'
+    its derivative, by central differences."""
+    from scipy.optimize._lsq.least_squares import IMPLEMENTED_LOSSES
+    from kinecal._identify import influence
+    c = 0.7
+    rho = IMPLEMENTED_LOSSES[loss] if loss != "linear" else None
+
+    def cost(r):
+        z = (r / c) ** 2
+        if rho is None:
+            return 0.5 * r ** 2
+        out = np.empty((3, len(z)))
+        rho(z, out, True)  # scipy fills rho (and rho', rho'') in place
+        return 0.5 * c ** 2 * out[0]
+    r = np.array([-3.1, -1.2, -0.4, 0.05, 0.3, 0.69, 0.71, 2.5])
+    h = 1e-6
+    psi, dpsi = influence(r, loss, c)
+    np.testing.assert_allclose(psi, (cost(r + h) - cost(r - h)) / (2 * h), atol=1e-7)
+    psi_p, _ = influence(r + h, loss, c)
+    psi_m, _ = influence(r - h, loss, c)
+    np.testing.assert_allclose(dpsi, (psi_p - psi_m) / (2 * h), atol=1e-6)
