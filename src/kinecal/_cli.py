@@ -8,7 +8,13 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
+
+# One BLAS thread, unless the environment says otherwise, set before numpy is loaded: kinecal's
+# factorisations are of a few dozen columns, where OpenBLAS's threads gain nothing on an idle
+# machine and make calls many times slower on a busy one (docs/performance.md)
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 from ._errors import KinecalError
 from ._validate import one_line

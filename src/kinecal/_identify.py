@@ -17,8 +17,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ._blockwise import compact_problem, data_blocks, gram_update, triangular_update
 from ._errors import ComputationError, InputError
-from ._kinematics import identification_jacobian, rebind
+from ._kinematics import forward_kinematics, identification_jacobian, rebind
 from ._model import Convention, Robot
 from ._transforms import left_jacobian_inverse, rotvec_from_matrix
 
@@ -53,7 +54,6 @@ def residuals(robot: Robot, data, *, jacobian=True, columns=None):
     if jacobian:
         T, Jfull = identification_jacobian(robot, data.q, orientation=need_rot, columns=columns)
     else:
-        from ._kinematics import forward_kinematics
         T = forward_kinematics(robot, data.q)
         Jfull = None
     rp = (T[:, :3, 3] - data.position) / data.sigma_p[:, None]
@@ -72,6 +72,64 @@ def residuals(robot: Robot, data, *, jacobian=True, columns=None):
     return r, (np.vstack(jparts) if jacobian else None)
 
 
+def residual_vector(robot: Robot, data, *, block=None):
+    """The weighted residuals of :func:`residuals` (same layout, shape (3M + 3K,)), computed
+    ``block`` measurements at a time (default ``_blockwise.BLOCK_POSES``)."""
+    blocks = data_blocks(data, block)
+    if len(blocks) == 1:
+        return residuals(robot, data, jacobian=False)[0]
+    rp = np.empty((len(data), 3))
+    rr = np.empty((data.n_rotation, 3))
+    k = 0
+    for sl, part in blocks:
+        r = residuals(robot, part, jacobian=False)[0]
+        m = len(part)
+        rp[sl] = r[:3 * m].reshape(m, 3)
+        kb = (len(r) - 3 * m) // 3
+        rr[k:k + kb] = r[3 * m:].reshape(kb, 3)
+        k += kb
+    return np.concatenate([rp.ravel(), rr.ravel()])
+
+
+def _jacobian_blocks(robot, data, columns=None, block=None):
+    """``(r_b, J_b)`` of :func:`residuals` for each block of the measurements in turn."""
+    for _, part in data_blocks(data, block):
+        yield residuals(robot, part, columns=columns)
+
+
+def _triangular_factor(robot, data, columns=None, *, with_residuals=False, extra=None, block=None):
+    """The upper-triangular factor ``R`` of the Jacobian (``J``, or ``[J r]`` with
+    ``with_residuals``) of all the measurements, accumulated block by block (see
+    :mod:`kinecal._blockwise`), with the rows ``extra`` (shape (k, c)) appended.
+
+    Returns
+    -------
+    R : array, shape (c, c) (fewer rows where the data have fewer than ``c``), ``R^T R`` the
+        Gram matrix of the stacked matrix's columns
+    """
+    R = None
+    for r, J in _jacobian_blocks(robot, data, columns, block):
+        R = triangular_update(R, np.column_stack([J, r]) if with_residuals else J)
+    return R if extra is None else triangular_update(R, extra)
+
+
+def _column_factor(robot, data, block=None):
+    """The matrix the identifiability reads: :func:`_column_equivalent` of the whole Jacobian
+    (all parameters), without holding it where the data are large."""
+    rows = 3 * len(data) + 3 * data.n_rotation
+    if rows <= 4 * len(robot.param_names):
+        return residuals(robot, data)[1]
+    return _triangular_factor(robot, data, block=block)
+
+
+def _gram(robot, data, columns, block=None):
+    """``J^T J`` over ``columns`` of the Jacobian (shape (c, c)), accumulated block by block."""
+    H = None
+    for _, J in _jacobian_blocks(robot, data, columns, block):
+        H = gram_update(H, J)
+    return H
+
+
 def row_errors(robot: Robot, data):
     """Unweighted errors per measurement.
 
@@ -80,13 +138,16 @@ def row_errors(robot: Robot, data):
     pos : array, shape (M,), position error norm (m)
     ang : array, shape (M,), orientation error angle (rad), NaN where not measured
     """
-    from ._kinematics import forward_kinematics
-    T = forward_kinematics(robot, data.q)
-    pos = np.linalg.norm(T[:, :3, 3] - data.position, axis=1)
+    pos = np.empty(len(data))
     ang = np.full(len(data), np.nan)
-    if data.n_rotation:
-        h = data.has_rotation
-        ang[h] = np.linalg.norm(rotvec_from_matrix(T[h, :3, :3] @ np.swapaxes(data.rotation[h], 1, 2)), axis=1)
+    for sl, part in data_blocks(data):
+        T = forward_kinematics(robot, part.q)
+        pos[sl] = np.linalg.norm(T[:, :3, 3] - part.position, axis=1)
+        if part.n_rotation:
+            h = part.has_rotation
+            a = ang[sl]  # a view: written in place
+            a[h] = np.linalg.norm(rotvec_from_matrix(T[h, :3, :3] @ np.swapaxes(part.rotation[h], 1, 2)),
+                                  axis=1)
     return pos, ang
 
 
@@ -449,8 +510,8 @@ def calibrate(robot: Robot, data, *, fix=(), free=None, method="lm", loss="linea
         tool_free = all(f"tool.{k}" in candidates for k in ("x", "y", "z"))
         try:
             reg = register_frames(robot, data, estimate_tool=tool_free)
-            c0 = np.sum(residuals(robot, data, jacobian=False)[0] ** 2)
-            c1 = np.sum(residuals(reg, data, jacobian=False)[0] ** 2)
+            c0 = np.sum(residual_vector(robot, data) ** 2)
+            c1 = np.sum(residual_vector(reg, data) ** 2)
             if c1 < c0:
                 start = reg
                 registration = "base" + (" and tool point" if tool_free else "") + " from closed-form registration"
@@ -469,7 +530,7 @@ def calibrate(robot: Robot, data, *, fix=(), free=None, method="lm", loss="linea
         # makes a5 and theta5 only barely separable and their fit worse), and refit from there.
         fitted = result["robot"]
         look = identifiability(fitted, data, candidates, tol=SECOND_LOOK_TOL,
-                               J=_column_equivalent(residuals(fitted, data)[1]),
+                               J=_column_factor(fitted, data),
                                first=result["identified"])
         if set(look.identified) > set(result["identified"]):
             added = [n for n in look.identified if n not in result["identified"]]
@@ -608,13 +669,11 @@ def _solve(nominal, start, data, candidates, held_given, method, loss, s_len, s_
     # the structure (which parameters the pose set can tell apart) is a property of the
     # nominal model, not of the values a registration or a fit moves it to: a measured point
     # registered a few mm off the last axis must not make joint 5's a and theta separable
-    r0, J0 = residuals(nominal, data)
     if structure is None:
-        ident = identifiability(nominal, data, candidates, J=_column_equivalent(J0))
+        ident = identifiability(nominal, data, candidates, J=_column_factor(nominal, data))
     elif ident is None:  # a second look at a fitted model: admit only what is clearly separable there
-        ident = identifiability(structure, data, candidates,
-                                J=_column_equivalent(residuals(structure, data)[1]), tol=admit_tol,
-                                first=first)
+        ident = identifiability(structure, data, candidates, J=_column_factor(structure, data),
+                                tol=admit_tol, first=first)
     if structure is None:
         from ._validate import excitation_report  # data that cannot identify what poses could
         data_warns, lost = excitation_report(nominal, data, candidates, ident)
@@ -629,7 +688,7 @@ def _solve(nominal, start, data, candidates, held_given, method, loss, s_len, s_
     x_start[held] = nominal.params[held]  # held at their given values, not where a registration put them
     prior_center = nominal.params[idx]
     pw = _prior_rows(nominal, idx, x_start, s_len, s_ang)
-    n_rows = len(r0)
+    n_rows = 3 * len(data) + 3 * data.n_rotation
     if n_rows <= len(idx):
         raise InputError(f"{data.source}: {len(data)} rows give {n_rows} equations for "
                          f"{len(idx)} identifiable parameters; a fit needs more equations than "
@@ -673,15 +732,48 @@ def _solve(nominal, start, data, candidates, held_given, method, loss, s_len, s_
             J = np.vstack([J, np.diag(pw)])
         return J
 
+    # The linear loss: Levenberg-Marquardt's and Gauss-Newton's steps, predicted reductions and
+    # gradients read the Jacobian only through J^T J and J^T r, and the residuals only through
+    # |r|. The solver is given the compact problem of p + 1 rows with the same steps
+    # (_blockwise.compact_problem): |r| from the residuals alone, the factor of [J r]
+    # accumulated block by block. Memory does not grow with the rows (the robust losses weigh
+    # each residual, and keep the whole problem: fun and jac above)
+    here = {}
+
+    def fun_compact(xs):
+        key = xs.tobytes()
+        if here.get("key") != key:
+            chain = rebind(start, values(xs))
+            ss = sum(float(np.sum(residuals(chain, part, jacobian=False)[0] ** 2))
+                     for _, part in data_blocks(data))
+            if pw is not None:
+                ss += float(np.sum((pw * (xs - prior_center)) ** 2))
+            here.update(key=key, chain=chain, norm=np.sqrt(ss), F=None)
+        f = np.zeros(len(xs) + 1)
+        f[-1] = here["norm"]
+        return f
+
+    def jac_compact(xs):
+        fun_compact(xs)  # the chain at xs
+        if here["F"] is None:
+            if not np.isfinite(here["norm"]):  # a diverged step: no factorisation of infinities
+                here["F"] = np.full((len(xs) + 1, len(xs)), np.nan)
+            else:
+                prior = None if pw is None else np.column_stack([np.diag(pw), pw * (xs - prior_center)])
+                here["F"] = compact_problem(_triangular_factor(here["chain"], data, idx,
+                                                               with_residuals=True, extra=prior))
+        return here["F"].copy()
+
     xs0 = x_start[idx]
     nfev = njev = 0
     status, message, success = 0, "", False
     if method == "lm" or loss != "linear":
         def solve(loss_, f_scale):
-            m = "lm" if loss_ == "linear" and len(fun(xs0)) >= len(xs0) else "trf"
+            f, j = (fun_compact, jac_compact) if loss_ == "linear" else (fun, jac)
+            m = "lm" if loss_ == "linear" and len(f(xs0)) >= len(xs0) else "trf"
             with _warnings.catch_warnings():
                 _warnings.simplefilter("ignore", RuntimeWarning)
-                return least_squares(fun, xs0 if loss_ == "linear" else sol.x, jac=jac, method=m,
+                return least_squares(f, xs0 if loss_ == "linear" else sol.x, jac=j, method=m,
                                      x_scale="jac", loss=loss_, f_scale=f_scale,
                                      ftol=1e-15, xtol=1e-15, gtol=1e-15,
                                      max_nfev=max_iter * (len(xs0) + 1) if m == "lm" else max_iter)
@@ -689,7 +781,7 @@ def _solve(nominal, start, data, candidates, held_given, method, loss, s_len, s_
         sol = solve("linear", 1.0)
         nfev, njev = sol.nfev, (sol.njev or 0)
         if loss != "linear":
-            rr = sol.fun[:n_rows]
+            rr = residual_vector(rebind(start, values(sol.x)), data)
             scale = robust_sigma(rr, data)
             sol = solve(loss, 1.345 * scale if loss == "huber" else scale)
             nfev += sol.nfev
@@ -700,14 +792,14 @@ def _solve(nominal, start, data, candidates, held_given, method, loss, s_len, s_
         if not success and loss == "linear":
             # LM can crawl along a flat valley until its evaluation limit; the seed's
             # pseudo-inverse steps finish such a fit, or the failure stands
-            xs_gn, it, done = _gauss_newton(fun, jac, xs, 20)
+            xs_gn, it, done = _gauss_newton(fun_compact, jac_compact, xs, 20)
             nfev += it
             njev += it
             if done:
                 xs, status, success = xs_gn, 2, True
                 message = f"{message}; Gauss-Newton finished in {it} iterations"
     else:
-        xs, it, done = _gauss_newton(fun, jac, xs0, max_iter)
+        xs, it, done = _gauss_newton(fun_compact, jac_compact, xs0, max_iter)
         nfev, njev = it, it
         status, success = (2, True) if done else (0, False)
         message = (f"the step fell below 1e-13 after {it} iterations" if done
@@ -716,8 +808,8 @@ def _solve(nominal, start, data, candidates, held_given, method, loss, s_len, s_
         raise ComputationError(f"{method}: the solution diverged (non-finite parameters); "
                                "try --loss huber or a better starting model")
     if not success:  # what was tried, and where it stopped
-        rms0 = float(np.sqrt(np.mean(r0[:3 * len(data)] ** 2)))
-        rms1 = float(np.sqrt(np.mean(fun(xs)[:3 * len(data)] ** 2)))
+        rms0 = float(np.sqrt(np.mean(residual_vector(nominal, data)[:3 * len(data)] ** 2)))
+        rms1 = float(np.sqrt(np.mean(residual_vector(rebind(start, values(xs)), data)[:3 * len(data)] ** 2)))
         raise ComputationError(f"{data.source}: {method} ({loss} loss) did not converge after {nfev} "
                                f"evaluations ({message}); {len(idx)} parameters from {len(data)} rows, "
                                f"weighted rms {rms0:.4g} at the nominal model, {rms1:.4g} at the stop; "
@@ -728,8 +820,7 @@ def _solve(nominal, start, data, candidates, held_given, method, loss, s_len, s_
     calibrated = model(xs)
     from ._validate import check_fit  # a local minimum far from the data is no calibration
     check_fit(calibrated, data, method, nfev, nominal)
-    r, J = residuals(calibrated, data)
-    J = J[:, idx]
+    r = residual_vector(calibrated, data)
     dof = max(n_rows - len(idx), 1)
     sigma_ls = float(np.sqrt(np.sum(r ** 2) / dof))
     # a fit's residuals are smaller than the noise by sqrt((m - p) / m): undo that
@@ -751,11 +842,12 @@ def _solve(nominal, start, data, candidates, held_given, method, loss, s_len, s_
         inl = np.ones(len(data), bool)
         inl[outliers] = False
         mask = np.concatenate([np.repeat(inl, 3), np.repeat(inl[data.has_rotation], 3)])
-        Jc, rc = J[mask], r[mask]
+        rc = r[mask]
         sigma = float(np.sqrt(np.sum(rc ** 2) / max(len(rc) - len(idx), 1)))
+        H = _gram(calibrated, data.subset(inl), idx)  # J[mask].T @ J[mask], by blocks
     else:
-        Jc, sigma = J, sigma_ls
-    H = Jc.T @ Jc
+        sigma = sigma_ls
+        H = _gram(calibrated, data, idx)  # J.T @ J, by blocks
     if pw is not None:
         H = H + np.diag(pw ** 2)
     cov = sigma ** 2 * np.linalg.pinv(H)
