@@ -115,9 +115,20 @@ def _split_unit(header):
     return h, None
 
 
+def _text_lines(text):
+    """The lines of ``text`` with their ends, ``\r\n`` and ``\r`` read as ``\n`` (what
+    ``io.StringIO(text, newline=None)`` gives, without its copy of four bytes a character)."""
+    text = text.replace("\r\n", "\n").replace("\r", "\n")
+    start, n = 0, len(text)
+    while start < n:
+        end = text.find("\n", start) + 1 or n
+        yield text[start:end]
+        start = end
+
+
 def _read_table(path, text):
     """The header cells and the data rows ``(line, cells)`` of a CSV text, rectangular."""
-    reader = csv.reader(io.StringIO(text, newline=None))  # \n, \r\n and \r line ends
+    reader = csv.reader(_text_lines(text))  # \n, \r\n and \r line ends
     try:
         header = next(reader)
         if header and len(header) <= 2 and header[0].strip().lower().startswith("sep="):
