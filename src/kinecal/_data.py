@@ -13,6 +13,7 @@ import numpy as np
 from ._errors import InputError
 from ._model import JointType, _suggest
 from ._transforms import matrix_from_rotvec
+from ._validate import column_numbers
 
 LENGTH_UNITS = {"m": 1.0, "mm": 1e-3, "cm": 1e-2}
 ANGLE_UNITS = {"rad": 1.0, "deg": math.pi / 180.0, "°": math.pi / 180.0}
@@ -126,8 +127,37 @@ def _text_lines(text):
         start = end
 
 
+CHUNK_ROWS = 10000  # data rows read as one chunk (see _Chunk)
+
+
+class _Chunk:
+    """Consecutive data rows of a table, by column: a column's cells as numbers where they all
+    read as numbers (:func:`~kinecal._validate.column_numbers`, plain ASCII), else as the
+    strings themselves. A million rows of strings would take a kilobyte a row; as numbers,
+    eight bytes a cell.
+
+    Attributes
+    ----------
+    lines : array, shape (k,), the file line of each row
+    columns : list, per column an array of shape (k,) or a list of k strings
+    """
+
+    __slots__ = ("lines", "columns")
+
+    def __init__(self, path, header, lines, rows):
+        self.lines = np.array(lines)
+        self.columns = []
+        for c, name in enumerate(header):
+            cells = [row[c] for row in rows]
+            try:  # a cell that is not plain ASCII is judged by column_numbers with its whole column
+                numbers = column_numbers(cells, path, name.strip(), self.lines) if "".join(cells).isascii() else None
+            except InputError:  # judged, with its message, if and when the column is read
+                numbers = None
+            self.columns.append(cells if numbers is None else numbers)
+
+
 def _read_table(path, text):
-    """The header cells and the data rows ``(line, cells)`` of a CSV text, rectangular."""
+    """The header cells and the data rows of a CSV text, rectangular, as :class:`_Chunk`."""
     reader = csv.reader(_text_lines(text))  # \n, \r\n and \r line ends
     try:
         header = next(reader)
@@ -148,7 +178,7 @@ def _read_table(path, text):
         raise InputError(f"{path}: line 1: no header row (the first row is numbers); "
                          "the first row must name the columns (q1 ... qn, x, y, z)")
     width = len(header)
-    body = []
+    chunks, lines, rows = [], [], []
     line = reader.line_num
     try:
         for row in reader:
@@ -157,12 +187,18 @@ def _read_table(path, text):
                 continue
             if len(row) != width:
                 raise InputError(f"{path}: line {line}: {len(row)} cells, the header has {width}")
-            body.append((line, row))
+            lines.append(line)
+            rows.append(row)
+            if len(rows) == CHUNK_ROWS:
+                chunks.append(_Chunk(path, header, lines, rows))
+                lines, rows = [], []
     except csv.Error as exc:
         raise InputError(f"{path}: line {line + 1}: not valid CSV ({exc})") from None
-    if not body:
+    if rows:
+        chunks.append(_Chunk(path, header, lines, rows))
+    if not chunks:
         raise InputError(f"{path}: no data rows after the header")
-    return header, body
+    return header, chunks
 
 
 def _looks_numeric(cell):
@@ -188,9 +224,9 @@ class _Table:
         self.path, self.robot = path, robot
         self.length_unit, self.joint_unit = length_unit, joint_unit
         self.rotation_unit = "rad"  # rotation-vector columns without a unit in their header
-        self.header, self.body = _read_table(path, read_text(path) if text is None else text)
+        self.header, self.chunks = _read_table(path, read_text(path) if text is None else text)
         self.names, self.units = map(list, zip(*(_split_unit(h) for h in self.header)))
-        self.lines = np.array([ln for ln, _ in self.body])
+        self.lines = np.concatenate([ch.lines for ch in self.chunks])
         self.columns = dict(columns or {})
         # where a joint's own column is absent: q1..qn stand for a URDF robot's named joints,
         # and the UR pendant's joint names (Base, Shoulder, ...) for a 6-joint robot's
@@ -260,13 +296,24 @@ class _Table:
 
     def values(self, c, kind, mask=None):
         """Column ``c`` as SI numbers, shape (M,) (or the rows of ``mask``)."""
-        from ._validate import column_numbers
-        cells = [row[c] for _, row in self.body]
-        ln = self.lines
-        if mask is not None:
-            cells = [cell for cell, m in zip(cells, mask) if m]
-            ln = self.lines[mask]
-        return column_numbers(cells, self.path, self.header[c].strip(), ln) * self.scale(c, kind)
+        parts, start = [], 0
+        for ch in self.chunks:
+            v, ln = ch.columns[c], ch.lines
+            m = None if mask is None else mask[start:start + len(ln)]
+            start += len(ln)
+            if isinstance(v, np.ndarray):
+                parts.append(v if m is None else v[m])
+                continue
+            if m is not None:  # strings: judged here, the first bad cell of the column named
+                v, ln = [cell for cell, keep in zip(v, m) if keep], ln[m]
+            parts.append(column_numbers(v, self.path, self.header[c].strip(), ln))
+        return np.concatenate(parts) * self.scale(c, kind)
+
+    def filled(self, c):
+        """Whether each cell of column ``c`` holds more than white space, shape (M,)."""
+        return np.concatenate([np.ones(len(ch.lines), bool) if isinstance(ch.columns[c], np.ndarray)
+                               else np.array([bool(cell.strip()) for cell in ch.columns[c]], dtype=bool)
+                               for ch in self.chunks])
 
     def joints(self, jcols):
         """The joint columns as an array, shape (M, n), SI."""
@@ -336,7 +383,7 @@ def read_measurements(path, robot, *, length_unit="m", joint_unit="rad", columns
     M = len(lines)
     rot = has = None
     if has_rot_cols:
-        filled = np.array([[bool(row[c].strip()) for c in rcols] for _, row in t.body]).reshape(M, 3)
+        filled = np.column_stack([t.filled(c) for c in rcols])
         partial = np.flatnonzero(filled.any(axis=1) & ~filled.all(axis=1))
         if len(partial):
             raise InputError(f"{path}: line {lines[partial[0]]}: rx, ry and rz must be given together "
