@@ -16,8 +16,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._kinematics import check_joints
-from ._kinematics import positions as _positions
 
 BLOCK_POSES = 20000  # measurements per block: some 20 MB for each array of a 42-column Jacobian
 TSQR_ROWS = 512      # rows per first-level QR factorisation in triangular_update
@@ -118,12 +116,3 @@ def compact_problem(R_aug):
     if vv > 0.0:
         F = F - np.outer(v, (2.0 / vv) * (v @ F))
     return F
-
-
-def positions(robot, q, size=None) -> np.ndarray:
-    """The measured point, shape (M, 3), for joints ``q`` of shape (M, n), in blocks."""
-    q, _ = check_joints(robot, q)
-    out = np.empty((q.shape[0], 3))
-    for sl in row_blocks(q.shape[0], size):
-        out[sl] = _positions(robot, q[sl])
-    return out
