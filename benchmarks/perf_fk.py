@@ -3,10 +3,10 @@ robotics-toolbox, the same robot in each, poses compared.
 
 Robots:
 - ``ur5e``: kinecal's built-in (standard DH); Pinocchio reads the URDF that kinecal writes
-  for it (``kinecal._urdf.write_urdf``); robotics-toolbox builds a ``DHRobot`` from the same
+  for it (``kinecal.formats._urdf.write_urdf``); robotics-toolbox builds a ``DHRobot`` from the same
   DH table (``fkine``) and its ETS (``ETS.eval``);
 - ``tiago``: the shared TIAGo URDF (torso lift, prismatic, and seven arm joints), chain
-  ``base_footprint`` to ``wrist_ft_tool_link``, read by ``kinecal._urdf.load_urdf`` and by
+  ``base_footprint`` to ``wrist_ft_tool_link``, read by ``kinecal.formats._urdf.load_urdf`` and by
   ``pinocchio.buildModelFromUrdf`` (reduced to the eight chain joints, the rest locked at 0).
 
 kinecal is called once on the batch ``(M, n)``, on its compiled path (numba) and on its numpy
@@ -29,8 +29,8 @@ import numpy as np
 
 import _bench as B
 import kinecal
-from kinecal import _kernels
-from kinecal._urdf import load_urdf, write_urdf
+from kinecal.model import _kernels
+from kinecal.formats._urdf import load_urdf, write_urdf
 
 SEED = 20261214
 

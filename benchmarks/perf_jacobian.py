@@ -28,9 +28,9 @@ import numpy as np
 
 import _bench as B
 import kinecal
-from kinecal import _kernels
-from kinecal._kinematics import rebind
-from kinecal._transforms import rotvec_from_matrix
+from kinecal.model import _kernels
+from kinecal.model._kinematics import rebind
+from kinecal.model._transforms import rotvec_from_matrix
 from perf_fk import cases, pinocchio_chain
 
 SEED = 20261215

@@ -35,7 +35,7 @@ import numpy as np  # noqa: E402
 
 import _bench as B  # noqa: E402
 import kinecal  # noqa: E402
-from kinecal import _kernels, _kinematics  # noqa: E402
+from kinecal.model import _kernels, _kinematics  # noqa: E402
 
 SEED = 20261217
 FIRST_CALL = ("import time, kinecal; r = kinecal.load_robot('ur5e'); t = time.perf_counter(); "
@@ -88,7 +88,7 @@ def both(f, **kw):
 def talos():
     sys.path.insert(0, str(Path(__file__).resolve().parent))
     import real_data
-    from kinecal._errormodels import candidate_parameters
+    from kinecal.calibration._errormodels import candidate_parameters
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         name, robot, train, _ = real_data.data_sets()[1]

@@ -90,7 +90,10 @@ def main(argv=None):
     ap.add_argument("--baseline", help="a commit to run the kinecal commands on as well, in turn")
     args = ap.parse_args(argv)
     py = sys.executable
-    kinecal_cli = [py, "-m", "kinecal._cli"]  # the same entry for this checkout and a baseline
+    # the same entry for this checkout and a baseline from before the layers (kinecal._cli)
+    kinecal_cli = [py, "-c", "import importlib, importlib.util, sys; "
+                   "m = 'kinecal.cli._cli' if importlib.util.find_spec('kinecal.cli') else 'kinecal._cli'; "
+                   "sys.exit(importlib.import_module(m).main())"]
     B.header("Cold start, a new process each")
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)

@@ -36,11 +36,11 @@ from pathlib import Path
 import numpy as np
 
 import kinecal
-from kinecal._errormodels import candidate_parameters, dh_from_chain
-from kinecal._identify import ILL_CONDITIONED, SECOND_LOOK_TOL, _column_equivalent, identifiability, register_frames, residuals
-from kinecal._kinematics import identification_jacobian
-from kinecal._model import AXES, Convention, Element, Motion
-from kinecal._transforms import matrix_from_rpy
+from kinecal.calibration._errormodels import candidate_parameters, dh_from_chain
+from kinecal.calibration._identify import ILL_CONDITIONED, SECOND_LOOK_TOL, _column_equivalent, identifiability, register_frames, residuals
+from kinecal.model._kinematics import identification_jacobian
+from kinecal.model._model import AXES, Convention, Element, Motion
+from kinecal.model._transforms import matrix_from_rpy
 
 ROOT = Path(__file__).resolve().parents[1]
 REAL = ROOT.parent / "shared" / "data" / "real"
@@ -147,7 +147,7 @@ def variants():
     the identifiable set taken at the registered model instead of the nominal one, pruning
     by PRESS, and a Gaussian prior whose width is chosen by leave-one-out on the training
     session. Each is decided on the training session alone; the held-out RMSE is reported."""
-    from kinecal._errormodels import select_by_press
+    from kinecal.calibration._errormodels import select_by_press
     robot, train, held = tiago()
     free = candidate_parameters(robot, "full")
     out = []
@@ -435,8 +435,8 @@ def gravity_torques(urdf, q_names, q, joints, g=GRAVITY):
     -------
     tau : array, shape (M, len(joints)); link_frames : dict link -> array (M, 4, 4)
     """
-    from kinecal._transforms import matrix_from_axis_angle
-    from kinecal._urdf import parse_urdf
+    from kinecal.model._transforms import matrix_from_axis_angle
+    from kinecal.formats._urdf import parse_urdf
     root, ujoints, _ = parse_urdf(urdf)
     q = np.atleast_2d(q)
     M, col = len(q), {n: k for k, n in enumerate(q_names)}

@@ -33,10 +33,10 @@ import numpy as np
 
 import kinecal
 from _bench import MARKER, SHARED, TIAGO_HELDOUT, TIAGO_TIP, TIAGO_TRAIN, TIAGO_URDF
-from kinecal._errormodels import candidate_parameters
-from kinecal._trials import summarise_trials, uncertainty_trial
-from kinecal._trust import format_verdict, verdict
-from kinecal._ur import pendant_sigmas
+from kinecal.calibration._errormodels import candidate_parameters
+from kinecal.calibration._trials import summarise_trials, uncertainty_trial
+from kinecal.calibration._trust import format_verdict, verdict
+from kinecal.formats._ur import pendant_sigmas
 
 # name -> (case, options of uncertainty_trial)
 SITUATIONS = {

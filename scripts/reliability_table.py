@@ -4,7 +4,7 @@
     .venv/bin/python scripts/reliability_table.py --write    # and put it into docs/reliability.md
     .venv/bin/python scripts/reliability_table.py --check    # exit 1 if a case answers otherwise
 
-Each case writes its files into a fresh folder, runs ``kinecal._cli.main(argv)`` in-process
+Each case writes its files into a fresh folder, runs ``kinecal.cli._cli.main(argv)`` in-process
 there, and records the exit status, what kinecal printed on stderr, whether the inputs are
 byte for byte as they were and whether an earlier output file is intact (or none written).
 
@@ -74,7 +74,7 @@ class Case:
 
 def _good_data():
     import kinecal
-    from kinecal._data import write_measurements
+    from kinecal.formats._data import write_measurements
     robot = kinecal.load_robot("ur5")
     true = kinecal.random_robot(robot, SEED, base_length_sigma=5e-3, base_angle_sigma=5e-3)
     q = kinecal.random_configurations(robot, 40, SEED + 1)
@@ -87,7 +87,7 @@ def _good_data():
 
 def _simulated(robot, q, orientation=False):
     import kinecal
-    from kinecal._data import write_measurements
+    from kinecal.formats._data import write_measurements
     true = kinecal.random_robot(robot, SEED, base_length_sigma=5e-3, base_angle_sigma=5e-3)
     with tempfile.TemporaryDirectory() as d:
         write_measurements(Path(d) / "s.csv", kinecal.simulate_measurements(
@@ -261,7 +261,7 @@ def cases() -> list:
         Case("output", "a good run replaces the earlier file", cal(), rf, 0),
     ]
     # -- the other readers: UR controller files, URDF, joint files
-    from kinecal._urdf import urdf_text
+    from kinecal.formats._urdf import urdf_text
     urc = UR_CONTROL.encode()
     calc = UR_CALIBRATION.encode()
     urdf = urdf_text(robot).encode()
@@ -407,7 +407,7 @@ def _digest(folder, names):
 
 def run_case(case: Case) -> dict:
     """Run one case in a fresh folder; what kinecal answered and what it did to the files."""
-    from kinecal._cli import main
+    from kinecal.cli._cli import main
     with tempfile.TemporaryDirectory() as d:
         folder = Path(d)
         for name, content in case.files.items():

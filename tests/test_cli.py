@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 
 import kinecal
-from kinecal._cli import build_parser, main
-from kinecal._cmd_core import format_table, progress
+from kinecal.cli._cli import build_parser, main
+from kinecal.cli._cmd_core import format_table, progress
 
 HEADER = "q1,q2,q3,q4,q5,q6,x,y,z\n"
 
@@ -423,7 +423,7 @@ def test_cli_docs_match_the_parser():
 
 
 def test_outlier_rows_are_rows_of_the_file(capsys, tmp_path):
-    from kinecal._cmd_core import _rows_of_file
+    from kinecal.cli._cmd_core import _rows_of_file
     assert _rows_of_file("2 rows look like outliers (0-based: 0, 3...); x", np.array([4, 7, 8, 9])) == \
         "2 rows look like outliers (0-based rows of the file: 4, 9...); x"
     data = tmp_path / "o.csv"
@@ -524,11 +524,11 @@ def test_sigmas_weigh_position_against_orientation(capsys, tmp_path, real_data):
 
 
 def test_a_failing_report_writes_nothing(capsys, tmp_path, sim_csv, monkeypatch):
-    import kinecal._report
+    import kinecal.report._report
 
     def broken(*a, **k):
         raise kinecal.ComputationError("the report could not be drawn")
-    monkeypatch.setattr(kinecal._report, "write_report", broken)
+    monkeypatch.setattr(kinecal.report._report, "write_report", broken)
     out = tmp_path / "cal.yaml"
     rc, _, err = run(capsys, "calibrate", sim_csv, "--robot", "ur5-seed", "--out", out, "--fix", "base,tool",
                      "--report", tmp_path / "r.html")

@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 
 import kinecal
-from kinecal._cli import main
-from kinecal._compensate import compensate, joint_jacobian, read_targets, solve_ik
-from kinecal._transforms import matrix_from_rotvec, rotvec_from_matrix
-from kinecal._urdf import origin_matrix
+from kinecal.cli._cli import main
+from kinecal.compensation._compensate import compensate, joint_jacobian, read_targets, solve_ik
+from kinecal.model._transforms import matrix_from_rotvec, rotvec_from_matrix
+from kinecal.formats._urdf import origin_matrix
 
 TILT = math.radians(0.01)
 

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import kinecal
-from kinecal import _data
+from kinecal.formats import _data
 from kinecal._errors import InputError
 
 

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 import kinecal
-from kinecal._cli import main
-from kinecal._demo import SEED_RESULT, run_demo
+from kinecal.cli._cli import main
+from kinecal.cli._demo import SEED_RESULT, run_demo
 
 
 @pytest.fixture(scope="module")

@@ -9,11 +9,11 @@ import pytest
 import yaml
 
 import kinecal
-from kinecal._cli import main
-from kinecal._export import (UR_KINEMATICS_KEYS, export_text, mounting_from_robot,
+from kinecal.cli._cli import main
+from kinecal.formats._export import (UR_KINEMATICS_KEYS, export_text, mounting_from_robot,
                              robot_from_ur_kinematics)
-from kinecal._ur import read_ur_conf, ur_robot
-from kinecal._urdf import origin_matrix
+from kinecal.formats._ur import read_ur_conf, ur_robot
+from kinecal.formats._urdf import origin_matrix
 
 TYPES = ("ur3", "ur3e", "ur5", "ur5e", "ur10", "ur10e", "ur16e", "ur20", "ur30")
 
@@ -168,7 +168,7 @@ def test_export_urdf_independent_fk(real_data):
 
 
 def test_export_urdf_reads_back_with_kinecal(tmp_path):
-    from kinecal._urdf import load_urdf
+    from kinecal.formats._urdf import load_urdf
     rng = np.random.default_rng(6)
     robot = calibrated_like(rng)
     f = tmp_path / "r.urdf"
@@ -257,7 +257,7 @@ def test_cli_export(real_data, tmp_path, fmt, capsys):
     if fmt == "ur-kinematics":
         back = robot_from_ur_kinematics(out)
     elif fmt == "urdf":
-        from kinecal._urdf import load_urdf
+        from kinecal.formats._urdf import load_urdf
         back = load_urdf(out)
     else:
         back = ur_robot(pend / "urcontrol.conf", out)

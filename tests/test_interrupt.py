@@ -12,16 +12,16 @@ from pathlib import Path
 import pytest
 
 import kinecal
-from kinecal._data import write_measurements
+from kinecal.formats._data import write_measurements
 
 SEED = 17
 ROWS = 50_000  # a calibration of many seconds: the signal surely lands before it ends
 
 CHILD = """
 import sys
-import kinecal._cli, kinecal._cmd_core, kinecal._identify, kinecal._data, scipy.optimize  # imports done
+import kinecal.cli._cli, kinecal.cli._cmd_core, kinecal.calibration._identify, kinecal.formats._data, scipy.optimize  # imports done
 print("ready", file=sys.stderr, flush=True)
-sys.exit(kinecal._cli.main(sys.argv[1:]))
+sys.exit(kinecal.cli._cli.main(sys.argv[1:]))
 """
 
 
@@ -68,7 +68,7 @@ def test_ctrl_c_while_writing_the_result_keeps_the_earlier_one(tmp_path, monkeyp
     import contextlib
     import io
 
-    from kinecal._cli import main
+    from kinecal.cli._cli import main
     robot = kinecal.load_robot("ur5")
     truth = kinecal.random_robot(robot, SEED, base_length_sigma=5e-3, base_angle_sigma=5e-3)
     data = tmp_path / "d.csv"

@@ -13,9 +13,9 @@ import numpy as np
 import pytest
 
 import kinecal
-from kinecal import _kernels, _kinematics
+from kinecal.model import _kernels, _kinematics
 from kinecal._errors import InputError
-from kinecal._urdf import load_urdf
+from kinecal.formats._urdf import load_urdf
 
 URDF = """<robot name="oblique">
   <link name="l0"/><link name="l1"/><link name="l2"/><link name="l3"/><link name="l4"/>
@@ -124,7 +124,7 @@ def test_bad_joints_same_error_on_both_paths(compiled):
 
 
 def test_the_command_line_runs_numpy_and_restores_the_path(monkeypatch):
-    from kinecal import _cli, _cmd_core
+    from kinecal.cli import _cli, _cmd_core
     monkeypatch.delenv("KINECAL_KERNEL", raising=False)
     seen = []
     monkeypatch.setattr(_cmd_core, "cmd_robots", lambda args: seen.append(_kernels.mode()) or 0)

@@ -7,8 +7,8 @@ import pytest
 import yaml
 
 import kinecal
-from kinecal._model import dh_robot, element_matrix
-from kinecal._transforms import matrix_from_axis_angle, matrix_from_rpy, rotvec_from_matrix
+from kinecal.model._model import dh_robot, element_matrix
+from kinecal.model._transforms import matrix_from_axis_angle, matrix_from_rpy, rotvec_from_matrix
 
 H = math.pi / 2
 

@@ -15,7 +15,7 @@ import time
 import numpy as np
 
 import kinecal
-from kinecal._data import write_measurements
+from kinecal.formats._data import write_measurements
 
 SEED = 23
 ROWS = 100_000
@@ -27,7 +27,7 @@ CHILD = r"""
 import json, sys, time, warnings
 import numpy as np
 import kinecal
-from kinecal._data import read_measurements
+from kinecal.formats._data import read_measurements
 warnings.simplefilter("ignore")
 robot = kinecal.load_robot("ur5")
 t0 = time.perf_counter()

@@ -11,7 +11,7 @@ import numpy as np
 from scipy.optimize import least_squares
 
 import kinecal
-from kinecal._lm import levenberg_marquardt
+from kinecal.calibration._lm import levenberg_marquardt
 
 
 def _problems():
@@ -80,7 +80,7 @@ def test_a_default_calibration_does_not_import_scipy_optimize(tmp_path):
 def test_chi_square_quantile_equals_scipys():
     from scipy.special import chdtri
 
-    from kinecal._chi2 import chi2_isf, chi2_sf
+    from kinecal.calibration._chi2 import chi2_isf, chi2_sf
     for k in range(1, 13):
         for q in (0.5, 0.05, 1e-4, 1e-8, 1e-12):
             x = chi2_isf(q, k)

@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 import kinecal
-from kinecal import _blockwise, _identify
-from kinecal._data import Measurements
+from kinecal.calibration import _blockwise, _identify
+from kinecal.formats._data import Measurements
 
 
 def _mixed_data(M=300, seed=3):

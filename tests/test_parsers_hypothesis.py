@@ -16,9 +16,9 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import kinecal
-from kinecal._cli import main
-from kinecal._data import read_measurements
-from kinecal._robotfile import robot_from_dict
+from kinecal.cli._cli import main
+from kinecal.formats._data import read_measurements
+from kinecal.formats._robotfile import robot_from_dict
 
 from recovery import noise_free_recovery
 from reliability_script import load
@@ -225,7 +225,7 @@ def test_mutated_ur_files_are_read_or_refused(which, text):
 
 
 def _urdf():
-    from kinecal._urdf import urdf_text
+    from kinecal.formats._urdf import urdf_text
     return urdf_text(UR5)
 
 
@@ -273,7 +273,7 @@ def dh_robots(draw, off_axis=False):
     def frame():
         T = np.eye(4)
         rv = np.array([draw(st.floats(-2.0, 2.0, **finite)) for _ in range(3)])
-        from kinecal._transforms import matrix_from_rotvec
+        from kinecal.model._transforms import matrix_from_rotvec
         T[:3, :3] = matrix_from_rotvec(rv)
         T[:3, 3] = [draw(st.floats(-3.0, 3.0, **finite)) for _ in range(3)]
         return T

@@ -18,9 +18,10 @@ import numpy as np
 import pytest
 
 import kinecal
-from kinecal import _identify, _kinematics
-from kinecal._model import FRAME_PARAMS, element_matrix
-from kinecal._transforms import rotvec_from_matrix
+from kinecal.calibration import _identify
+from kinecal.model import _kinematics
+from kinecal.model._model import FRAME_PARAMS, element_matrix
+from kinecal.model._transforms import rotvec_from_matrix
 
 ROBOTS = ["ur5-seed", "puma560"]
 

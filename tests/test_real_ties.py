@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 import kinecal
-from kinecal._errormodels import candidate_parameters
+from kinecal.calibration._errormodels import candidate_parameters
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "benchmarks"))

@@ -15,8 +15,8 @@ import numpy as np
 import pytest
 
 import kinecal
-from kinecal._errormodels import candidate_parameters, dh_from_chain, joint_axes
-from kinecal._urdf import load_urdf, write_urdf
+from kinecal.calibration._errormodels import candidate_parameters, dh_from_chain, joint_axes
+from kinecal.formats._urdf import load_urdf, write_urdf
 
 from conftest import REAL
 

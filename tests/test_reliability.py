@@ -12,10 +12,10 @@ import numpy as np
 import pytest
 
 import kinecal
-from kinecal._cli import main
-from kinecal._data import read_measurements
-from kinecal._io import protect_inputs, read_text, write_atomic
-from kinecal._validate import KinecalWarning
+from kinecal.cli._cli import main
+from kinecal.formats._data import read_measurements
+from kinecal.formats._io import protect_inputs, read_text, write_atomic
+from kinecal.formats._validate import KinecalWarning
 
 from reliability_script import load
 
@@ -290,7 +290,7 @@ def test_a_report_that_cannot_be_drawn_leaves_the_numbers(tmp_path, sim, monkeyp
 
 def test_a_report_whose_pictures_fail_still_has_the_numbers(tmp_path, sim, monkeypatch):
     """A plotting fault (not a missing matplotlib): the run succeeds, the report says so."""
-    import kinecal._plot as plot
+    import kinecal.report._plot as plot
     data = _write(tmp_path / "d.csv", _csv_text(sim))
 
     def broken(*a, **k):
@@ -307,7 +307,7 @@ def test_a_report_whose_pictures_fail_still_has_the_numbers(tmp_path, sim, monke
 
 
 def test_every_output_goes_through_write_atomic():
-    """No module writes a file but through kinecal._io.write_atomic."""
+    """No module writes a file but through kinecal.formats._io.write_atomic."""
     import re
     pattern = re.compile(r"open\([^)]*['\"][wax]b?\+?['\"]|\.write_text\(|\.write_bytes\(|np\.save|"
                          r"savefig\((?!buf)|json\.dump\((?![^)]*sys\.stdout)|os\.rename\(|shutil\.(copy|move)")

@@ -11,9 +11,9 @@ import numpy as np
 import pytest
 
 import kinecal
-from kinecal import _plot, _report
-from kinecal._model import AXES, Convention, Element, JointType, Motion, Robot, frame_elements
-from kinecal._report import error_stats, render_report, write_report
+from kinecal.report import _plot, _report
+from kinecal.model._model import AXES, Convention, Element, JointType, Motion, Robot, frame_elements
+from kinecal.report._report import error_stats, render_report, write_report
 
 SECTIONS = ("summary", "pictures", "parameters", "dh", "residuals", "identifiability", "outliers",
             "provenance")

@@ -8,9 +8,9 @@ import pytest
 import yaml
 
 import kinecal
-from kinecal._axes import AxisMap, axis_map, with_axis_map
-from kinecal._robotfile import robot_from_dict
-from kinecal._urdf import load_urdf
+from kinecal.model._axes import AxisMap, axis_map, with_axis_map
+from kinecal.formats._robotfile import robot_from_dict
+from kinecal.formats._urdf import load_urdf
 
 # Each arm's joint chain as its ROS-Industrial support package's URDF writes it (joint origin
 # xyz, axis; all rpy 0), whose joint values are the controller's axes. Lateral offsets of the

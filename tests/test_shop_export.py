@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 import kinecal
-from kinecal._cli import main
-from kinecal._export_fit import EXPORT_TOL_MM, flange_deviation, representable
+from kinecal.cli._cli import main
+from kinecal.compensation._export_fit import EXPORT_TOL_MM, flange_deviation, representable
 from tests.conftest import REAL
 
 PENDANT = REAL / "ur5e-pendant" / "joint-eef-data.csv"
@@ -21,7 +21,7 @@ def _pendant():
 
 
 def _with_tool(xyz, rpy=(0, 0, 0), name="ur5e"):
-    from kinecal._transforms import matrix_from_rpy
+    from kinecal.model._transforms import matrix_from_rpy
     T = np.eye(4)
     T[:3, :3] = matrix_from_rpy(rpy)
     T[:3, 3] = xyz
@@ -36,7 +36,7 @@ def test_nearest_representable_robot_exports_and_moves_the_flange_by_the_offset(
     # a tool-only change moves the measured point by the tool's offset from joint 6's axis
     # (|(x, y)| = 5 um); the controller's DH holds the x part as a6, leaving |y| = 4 um
     assert dev["max_mm"] == pytest.approx(held_mm, rel=1e-3)
-    from kinecal._export import export_text
+    from kinecal.formats._export import export_text
     assert export_text(near, fmt, nominal=kinecal.load_robot("ur5e"))
 
 

@@ -4,7 +4,7 @@ import argparse
 
 import pytest
 
-from kinecal._cli import build_parser, main
+from kinecal.cli._cli import build_parser, main
 
 
 def _commands():

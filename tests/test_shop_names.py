@@ -3,8 +3,8 @@
 import pytest
 
 import kinecal
-from kinecal._cli import main
-from kinecal._robots import BUILTIN, builtin_name
+from kinecal.cli._cli import main
+from kinecal.model._robots import BUILTIN, builtin_name
 
 
 @pytest.mark.parametrize("spelling", ["UR5e", "ur5E", "ur5e", "Ur5E"])

@@ -2,7 +2,7 @@
 
 import sys
 
-from kinecal._cli import main
+from kinecal.cli._cli import main
 
 
 def test_missing_matplotlib_is_said_on_the_command_line(tmp_path, capsys, monkeypatch):

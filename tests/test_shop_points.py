@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 import kinecal
-from kinecal._cli import main
-from kinecal._points import read_points
+from kinecal.cli._cli import main
+from kinecal.formats._points import read_points
 
 
 @pytest.fixture

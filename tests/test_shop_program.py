@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 
 import kinecal
-from kinecal._axes import JointSpace, axis_map, in_space
-from kinecal._cli import main
-from kinecal._data import read_joint_table
-from kinecal._program import program_joints
+from kinecal.model._axes import JointSpace, axis_map, in_space
+from kinecal.cli._cli import main
+from kinecal.formats._data import read_joint_table
+from kinecal.formats._program import program_joints
 
 
 def _plan(tmp_path, robot, space=None):

@@ -5,9 +5,9 @@ import io
 import numpy as np
 
 import kinecal
-from kinecal._cli import main
-from kinecal._cmd_core import progress
-from kinecal._plan import plan_poses
+from kinecal.cli._cli import main
+from kinecal.cli._cmd_core import progress
+from kinecal.plan._plan import plan_poses
 from kinecal._progress import listening, report, span
 
 

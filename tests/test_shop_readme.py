@@ -4,7 +4,7 @@ commands parse, and the refusal it quotes is what kinecal says. `make tutorial` 
 import shlex
 from pathlib import Path
 
-from kinecal._cli import build_parser, main
+from kinecal.cli._cli import build_parser, main
 from tests.conftest import REAL
 from tests.test_cli import doc_commands
 

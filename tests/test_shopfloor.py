@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 import kinecal
-from kinecal._simulate import tracker_cell
-from kinecal._trials import tracker_trial
+from kinecal.calibration._simulate import tracker_cell
+from kinecal.calibration._trials import tracker_trial
 
 SEEDS = range(4)
 
@@ -171,7 +171,7 @@ def test_a_point_a_millimetre_off_the_axis_does_not_open_the_second_look():
     fitted one): a5 and theta5 are then separable only barely, below the 1e-2 the second look
     asks; at 1e-3 they would be considered, and a fit admitting them (the F-test passes now and
     then by chance) was worse on held-out poses (docs/conventions.md)."""
-    from kinecal._identify import SECOND_LOOK_TOL, _column_equivalent, residuals
+    from kinecal.calibration._identify import SECOND_LOOK_TOL, _column_equivalent, residuals
     robot = kinecal.load_robot("ur10e")
     T = np.eye(4)
     T[0, 3] = 0.8e-3

@@ -16,7 +16,7 @@ def _run(code, env=None):
 
 
 def test_help_loads_no_numpy():
-    code = ("import sys, contextlib, io\nfrom kinecal._cli import main\n"
+    code = ("import sys, contextlib, io\nfrom kinecal.cli._cli import main\n"
             "with contextlib.redirect_stdout(io.StringIO()):\n    rc = main(['--help'])\n"
             "print(rc, 'numpy' in sys.modules)")
     assert _run(code) == "0 False"
@@ -24,6 +24,6 @@ def test_help_loads_no_numpy():
 
 def test_command_line_sets_one_blas_thread_unless_set():
     env = {k: v for k, v in os.environ.items() if k != "OPENBLAS_NUM_THREADS"}
-    code = "import os, kinecal._cli; print(os.environ['OPENBLAS_NUM_THREADS'])"
+    code = "import os, kinecal.cli._cli; print(os.environ['OPENBLAS_NUM_THREADS'])"
     assert _run(code, env) == "1"
     assert _run(code, dict(env, OPENBLAS_NUM_THREADS="2")) == "2"

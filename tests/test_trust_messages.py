@@ -16,14 +16,14 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import kinecal
-from kinecal._cli import main
-from kinecal._cmd_core import robot_table
-from kinecal._data import read_measurements
+from kinecal.cli._cli import main
+from kinecal.cli._cmd_core import robot_table
+from kinecal.formats._data import read_measurements
 from kinecal._errors import InputError
-from kinecal._model import dh_robot
-from kinecal._robotfile import load_robot_file
-from kinecal._urdf import load_urdf, urdf_text
-from kinecal._validate import number_problem
+from kinecal.model._model import dh_robot
+from kinecal.formats._robotfile import load_robot_file
+from kinecal.formats._urdf import load_urdf, urdf_text
+from kinecal.formats._validate import number_problem
 
 SEED = 13
 UR5 = kinecal.load_robot("ur5")

@@ -23,10 +23,10 @@ import numpy as np
 import pytest
 
 import kinecal
-from kinecal._cli import main
-from kinecal._data import write_measurements
-from kinecal._io import check_output_path, output_target, write_atomic
-from kinecal._robotfile import robot_from_dict
+from kinecal.cli._cli import main
+from kinecal.formats._data import write_measurements
+from kinecal.formats._io import check_output_path, output_target, write_atomic
+from kinecal.formats._robotfile import robot_from_dict
 
 SEED = 1313
 EARLIER = "# an earlier result that a failed run must leave as it was\n"
@@ -281,23 +281,23 @@ def test_a_full_disk_while_writing_is_bad_input_and_keeps_the_earlier_file(work,
 
 
 def test_an_os_error_nobody_caught_becomes_exit_2_with_the_path(work, monkeypatch):
-    import kinecal._data
+    import kinecal.formats._data
 
     def denied(*a, **k):
         raise PermissionError(errno.EACCES, "Permission denied", "d.csv")
 
-    monkeypatch.setattr(kinecal._data, "read_measurements", denied)
+    monkeypatch.setattr(kinecal.formats._data, "read_measurements", denied)
     status, err, _ = run(*CAL, "--out", "out.yaml")
     assert status == 2 and err == ["error: d.csv: cannot be used (permission denied)"]
 
 
 def test_an_unexpected_os_error_stays_exit_1(work, monkeypatch):
-    import kinecal._data
+    import kinecal.formats._data
 
     def broken(*a, **k):
         raise OSError(errno.EIO, "Input/output error", "d.csv")
 
-    monkeypatch.setattr(kinecal._data, "read_measurements", broken)
+    monkeypatch.setattr(kinecal.formats._data, "read_measurements", broken)
     status, err, _ = run(*CAL, "--out", "out.yaml")
     assert status == 1 and len(err) == 1 and err[0].startswith("error: internal error (OSError")
 
@@ -344,9 +344,9 @@ def test_export_refuses_a_name_of_another_format(work, fmt, out):
 # (the N-th call of a function), so that the signal lands exactly there on any machine.
 CHILD = r"""
 import builtins, os, signal, sys
-import kinecal._cli, kinecal._io
+import kinecal.cli._cli, kinecal.formats._io
 where, n = sys.argv[1], int(sys.argv[2])
-module, name = {"temporary": (kinecal._io, "_temporary"), "fsync": (os, "fsync"),
+module, name = {"temporary": (kinecal.formats._io, "_temporary"), "fsync": (os, "fsync"),
                 "replace": (os, "replace"), "print": (builtins, "print")}[where]
 real, calls = getattr(module, name), [0]
 def hit(*a, **k):
@@ -356,7 +356,7 @@ def hit(*a, **k):
         os.kill(os.getpid(), signal.SIGTERM)
     return out
 setattr(module, name, hit)
-sys.exit(kinecal._cli.main(sys.argv[3:]))
+sys.exit(kinecal.cli._cli.main(sys.argv[3:]))
 """
 
 SIM = ["simulate", "--robot", "ur5", "--poses", "20", "--seed", "5", "--out", "s.csv",

@@ -16,9 +16,9 @@ import numpy as np
 import pytest
 
 import kinecal
-from kinecal._cli import main
-from kinecal._data import write_measurements
-from kinecal._validate import check_improvement, joint_warnings
+from kinecal.cli._cli import main
+from kinecal.formats._data import write_measurements
+from kinecal.formats._validate import check_improvement, joint_warnings
 
 from reliability_script import load
 
@@ -188,7 +188,7 @@ def test_the_radian_check_needs_moving_joints_and_wide_limits(ur5):
 # -- 3. magnitudes no robot has, overflow, hangs -----------------------------------------------
 def _run(argv, cwd, timeout=120):
     """The command line in a child process (a hang would end in the timeout, not hang the suite)."""
-    return subprocess.run([sys.executable, "-m", "kinecal._cli", *map(str, argv)], cwd=cwd,
+    return subprocess.run([sys.executable, "-m", "kinecal.cli._cli", *map(str, argv)], cwd=cwd,
                           capture_output=True, text=True, timeout=timeout)
 
 
@@ -248,7 +248,7 @@ def test_a_model_that_overflows_gives_no_inf_figures(capsys, tmp_path, full_pose
 def test_kabsch_of_non_finite_points_raises_instead_of_hanging(tmp_path):
     """LAPACK's SVD of an inf matrix never returns and holds the GIL (no signal handler runs):
     the registration refuses non-finite points before it."""
-    code = ("import numpy as np\nfrom kinecal._transforms import kabsch\n"
+    code = ("import numpy as np\nfrom kinecal.model._transforms import kabsch\n"
             "p = np.random.default_rng(0).normal(size=(10, 3))\nq = p.copy(); q[3, 0] = 1e308\n"
             "try:\n    kabsch(p * 1e300, q * 1e10)\nexcept np.linalg.LinAlgError as e:\n    print('raised', e)\n")
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
@@ -261,8 +261,8 @@ def test_a_long_plan_is_interruptible(tmp_path, sig):
     candidates ends within seconds of the signal, its earlier output kept."""
     out = tmp_path / "poses.csv"
     out.write_text(OLD)
-    child = subprocess.Popen([sys.executable, "-c", "import sys, kinecal._cli, kinecal._plan, scipy.optimize\n"
-                              "print('ready', file=sys.stderr, flush=True)\nsys.exit(kinecal._cli.main(sys.argv[1:]))",
+    child = subprocess.Popen([sys.executable, "-c", "import sys, kinecal.cli._cli, kinecal.plan._plan, scipy.optimize\n"
+                              "print('ready', file=sys.stderr, flush=True)\nsys.exit(kinecal.cli._cli.main(sys.argv[1:]))",
                               "plan", "--robot", "ur5", "--poses", "100", "--seed", "1", "--out", str(out)],
                              cwd=tmp_path, stderr=subprocess.PIPE, text=True)
     assert child.stderr.readline().strip() == "ready"

@@ -1,7 +1,7 @@
 """Monte Carlo tests of the uncertainty figures, one per situation of issue 14
 (docs/uncertainty.md): robust losses with gross outliers, cross-validation with outliers, a
 joint that never moves, and few poses. Each runs at least 30 seeded replicates of
-:func:`kinecal._trials.uncertainty_trial` and asserts bands that hold with margin for any
+:func:`kinecal.calibration._trials.uncertainty_trial` and asserts bands that hold with margin for any
 seed set (the benchmark's 200 replicates sit well inside them)."""
 
 import json
@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 import kinecal
-from kinecal._cli import main
-from kinecal._trials import summarise_trials, uncertainty_trial
+from kinecal.cli._cli import main
+from kinecal.calibration._trials import summarise_trials, uncertainty_trial
 
 REPS = 30
 SEEDS = range(5000, 5000 + REPS)
@@ -148,7 +148,7 @@ def test_influence_is_the_derivative_of_scipys_loss(loss):
     """psi = d/dr of the cost c^2 rho((r / c)^2) / 2 that least_squares minimises, and psi'
     its derivative, by central differences."""
     from scipy.optimize._lsq.least_squares import IMPLEMENTED_LOSSES
-    from kinecal._identify import influence
+    from kinecal.calibration._identify import influence
     c = 0.7
     rho = IMPLEMENTED_LOSSES[loss] if loss != "linear" else None
 

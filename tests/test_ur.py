@@ -9,10 +9,10 @@ import pytest
 import yaml
 
 import kinecal
-from kinecal._cli import main
-from kinecal._robotfile import robot_from_dict
-from kinecal._transforms import matrix_from_rotvec
-from kinecal._ur import (check_same_fk, dh_from_hayati, hayati_from_dh, pendant_sigmas, read_ur_conf,
+from kinecal.cli._cli import main
+from kinecal.formats._robotfile import robot_from_dict
+from kinecal.model._transforms import matrix_from_rotvec
+from kinecal.formats._ur import (check_same_fk, dh_from_hayati, hayati_from_dh, pendant_sigmas, read_ur_conf,
                          ur_dh_from_conf, ur_robot)
 
 FK_TOL = 1e-9

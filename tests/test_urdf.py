@@ -13,9 +13,9 @@ from scipy.spatial.transform import Rotation
 
 import kinecal
 from kinecal import InputError
-from kinecal._kinematics import identification_jacobian
-from kinecal._urdf import load_urdf, rpy_exact, urdf_text, write_urdf
-from kinecal._validate import KinecalWarning
+from kinecal.model._kinematics import identification_jacobian
+from kinecal.formats._urdf import load_urdf, rpy_exact, urdf_text, write_urdf
+from kinecal.formats._validate import KinecalWarning
 
 from conftest import REAL
 
@@ -366,7 +366,7 @@ def test_random_chains_fk_and_urdf_round_trip(tmp_path_factory, joints, seed):
 
 @needs_data
 def test_cli_calibrates_a_urdf_robot_with_a_report(tmp_path, capsys):
-    from kinecal._cli import main
+    from kinecal.cli._cli import main
     src = REAL / "talos-left-arm/talos_left_arm_02_10_contact.csv"
     lines = src.read_text().splitlines()
     csv = tmp_path / "talos.csv"  # the canonical point columns (the file names them x1, y1, z1)

@@ -7,50 +7,33 @@
 """
 
 from ._errors import ComputationError, InputError, KinecalError
+from ._lazy import lazy_exports
 
 __version__ = "0.1.0"
 
-# The public names and the private modules they live in. They are imported on first use
-# (PEP 562), so that ``import kinecal`` and ``kinecal --help`` do not load numpy, scipy and
-# every module (docs/performance.md); ``from kinecal import X`` works as usual.
-_EXPORTS = {
-    "._data": ("Measurements", "read_measurements", "write_measurements"),
-    "._evaluate": ("cross_validate", "evaluate", "predicted_position_std",
-                   "predicted_workspace_error", "split_holdout"),
-    "._identify": ("CalibrationResult", "Identifiability", "calibrate", "identifiability",
-                   "register_frames", "residuals", "row_errors"),
-    "._kinematics": ("forward_kinematics", "identification_jacobian", "joint_frames"),
-    "._model": ("Convention", "Element", "JointType", "Motion", "Robot", "dh_robot", "dh_rows"),
-    "._robotfile": ("dumps_robot", "load_robot", "save_robot"),
-    "._report": ("write_report",),
-    "._simulate": ("random_configurations", "random_robot", "simulate_measurements"),
-    "._urdf": ("load_urdf", "write_urdf"),
-    "._errormodels": ("candidate_parameters", "dh_from_chain"),
-    "._validate": ("KinecalWarning",),
-    "._compensate": ("compensate",),
-    "._plan": ("plan_poses", "predict_accuracy"),
-    "._ur": ("hayati_from_dh", "ur_robot"),
-}
-_WHERE = {name: module for module, names in _EXPORTS.items() for name in names}
-
-
-def __getattr__(name):
-    module = _WHERE.get(name)
-    if module is None:
-        raise AttributeError(f"module 'kinecal' has no attribute {name!r}")
-    import importlib
-    value = getattr(importlib.import_module(module, __name__), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__():
-    return sorted(set(globals()) | set(_WHERE))
+# The public names and the subpackage each lives in (docs/architecture.md). They are imported
+# on first use (PEP 562), so that ``import kinecal`` and ``kinecal --help`` do not load numpy,
+# scipy and every module (docs/performance.md); ``from kinecal import X`` works as usual.
+__getattr__, __dir__, _NAMES = lazy_exports(__name__, {
+    ".formats": ("Measurements", "read_measurements", "write_measurements", "dumps_robot",
+                 "load_robot", "save_robot", "load_urdf", "write_urdf", "KinecalWarning",
+                 "hayati_from_dh", "ur_robot"),
+    ".calibration": ("cross_validate", "evaluate", "predicted_position_std",
+                     "predicted_workspace_error", "split_holdout", "CalibrationResult",
+                     "Identifiability", "calibrate", "identifiability", "register_frames",
+                     "residuals", "row_errors", "random_configurations", "random_robot",
+                     "simulate_measurements", "candidate_parameters", "dh_from_chain"),
+    ".model": ("forward_kinematics", "identification_jacobian", "joint_frames", "Convention",
+               "Element", "JointType", "Motion", "Robot", "dh_robot", "dh_rows"),
+    ".report": ("write_report",),
+    ".compensation": ("compensate",),
+    ".plan": ("plan_poses", "predict_accuracy"),
+})
 
 
 def builtin_names():
     """Names of the built-in robots."""
-    from ._robots import BUILTIN
+    from .model._robots import BUILTIN  # on first use: import kinecal loads no numpy
     return sorted(BUILTIN)
 
 

@@ -1,0 +1,121 @@
+"""Simulated calibrations: configurations, perturbed robots, noisy measurements."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..formats._data import Measurements
+from ..model._kinematics import forward_kinematics, random_configurations
+from ..model._transforms import matrix_from_rotvec
+from ..formats._robotfile import load_robot
+
+
+def random_robot(robot, rng=None, *, length_sigma=1e-3, angle_sigma=np.radians(0.1), names=None,
+                 base_length_sigma=None, base_angle_sigma=None):
+    """A perturbed copy of ``robot``: Gaussian errors on its parameters.
+
+    Parameters
+    ----------
+    length_sigma, angle_sigma : float, joint parameters' error sigma (m, rad)
+    names : sequence of str, optional, the parameters to perturb (default: joint parameters)
+    base_length_sigma, base_angle_sigma : float, optional, also perturb base and tool
+    """
+    rng = np.random.default_rng(rng)
+    x = robot.params.copy()
+    ang = robot.is_angle
+    pnames = robot.param_names
+    chosen = set(names) if names is not None else {n for n in pnames if not n.startswith(("base.", "tool."))}
+    for i, n in enumerate(pnames):
+        frame = n.startswith(("base.", "tool."))
+        if n in chosen:
+            x[i] += rng.normal(0.0, angle_sigma if ang[i] else length_sigma)
+        elif frame and base_length_sigma is not None:
+            x[i] += rng.normal(0.0, (base_angle_sigma or 0.0) if ang[i] else base_length_sigma)
+    return robot.with_params(x)
+
+
+def simulate_measurements(robot, q, rng=None, *, noise=0.0, angle_noise=0.0, orientation=False,
+                          outliers=0, outlier_size=5e-3, source="simulation"):
+    """Measurements of ``robot`` at ``q`` with Gaussian noise.
+
+    Parameters
+    ----------
+    q : array-like, shape (M, n)
+    noise : float, position noise sigma per axis (m)
+    angle_noise : float, orientation noise sigma per axis (rad)
+    orientation : bool, full-pose measurements
+    outliers : int, how many rows get an extra error of ``outlier_size`` (m) in a random
+        direction; their indices are in ``meta["outliers"]``
+
+    Returns
+    -------
+    Measurements, with ``meta["true_position"]`` the noise-free points
+    """
+    rng = np.random.default_rng(rng)
+    q = np.asarray(q, dtype=float)
+    T = forward_kinematics(robot, q)
+    M = len(q)
+    p = T[:, :3, 3] + rng.normal(0.0, noise, (M, 3)) if noise > 0 else T[:, :3, 3].copy()
+    true_p = T[:, :3, 3].copy()
+    bad = np.array([], dtype=int)
+    if outliers:
+        bad = np.sort(rng.choice(M, outliers, replace=False))
+        d = rng.normal(size=(outliers, 3))
+        p[bad] += outlier_size * d / np.linalg.norm(d, axis=1, keepdims=True)
+    R = None
+    if orientation:
+        R = T[:, :3, :3]
+        if angle_noise > 0:
+            R = matrix_from_rotvec(rng.normal(0.0, angle_noise, (M, 3))) @ R
+    meta = {"true_position": true_p, "outliers": bad, "noise": noise, "angle_noise": angle_noise}
+    return Measurements(q, p, R, None, max(noise, 1e-6), max(angle_noise, 1e-6), None, source,
+                        tuple(robot.joint_names), meta)
+
+
+def tracker_cell(rng=None, *, robot="ur10e", tracker_distance=2.0, base_error=(1e-2, np.radians(2.0)),
+                 tool_offset=0.12, tool_error=5e-3, parallel_error=np.radians(0.01),
+                 length_sigma=0.3e-3, angle_sigma=np.radians(0.03)):
+    """A simulated laser-tracker cell: the true robot and what the user knows of it.
+
+    The tracker stands ``tracker_distance`` from the robot base, turned about every axis; the
+    reflector sits ``tool_offset`` from the flange centre in a random direction. The user's
+    model is the nominal arm with the tracker frame known to ``base_error`` (m, rad) and the
+    reflector to ``tool_error`` (m). The true arm has joint-parameter errors of
+    ``length_sigma``/``angle_sigma`` and its nominally parallel axes off by about
+    ``parallel_error`` (Hayati's beta), as real arms are.
+
+    Returns
+    -------
+    given : Robot, the user's starting model
+    actual : Robot, the truth
+    """
+    rng = np.random.default_rng(rng)
+    nominal = load_robot(robot) if isinstance(robot, str) else robot
+    joint_names = [n for n in nominal.param_names if not n.startswith(("base.", "tool."))]
+    # d of a link with parallel axes is not a separate degree of freedom (Hayati): leave it
+    keep = {f"d{i}" for i in nominal.parallel} | {f"beta{i}" for i in range(1, nominal.n_joints + 1)}
+    actual = random_robot(nominal, rng, length_sigma=length_sigma, angle_sigma=angle_sigma,
+                          names=[n for n in joint_names if n not in keep])
+    betas = {f"beta{i}": rng.choice([-1.0, 1.0]) * parallel_error * rng.uniform(0.5, 1.5)
+             for i in nominal.parallel}
+    if betas:
+        actual = actual.with_params(list(betas.values()), list(betas))
+    direction = rng.normal(size=3)
+    direction /= np.linalg.norm(direction)
+    B = np.eye(4)
+    B[:3, :3] = matrix_from_rotvec(rng.normal(size=3) * 0.8)
+    B[:3, 3] = tracker_distance * direction
+    T = np.eye(4)
+    u = rng.normal(size=3)
+    T[:3, 3] = tool_offset * u / np.linalg.norm(u)
+    actual = actual.with_frame("base", B).with_frame("tool", T)
+    Bg = B.copy()
+    e = rng.normal(size=3)
+    Bg[:3, :3] = matrix_from_rotvec(base_error[1] * e / np.linalg.norm(e)) @ B[:3, :3]
+    e = rng.normal(size=3)
+    Bg[:3, 3] += base_error[0] * e / np.linalg.norm(e)
+    Tg = T.copy()
+    e = rng.normal(size=3)
+    Tg[:3, 3] += tool_error * e / np.linalg.norm(e)
+    given = nominal.with_frame("base", Bg).with_frame("tool", Tg)
+    return given, actual

@@ -1,0 +1,143 @@
+"""Repeatable simulated trials of a tracker calibration (tests and benchmarks share them)."""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+
+from ._evaluate import cross_validate
+from ._identify import calibrate, identifiability
+from ..model._kinematics import forward_kinematics
+from ..formats._robotfile import load_robot
+from ._simulate import random_configurations, simulate_measurements, tracker_cell
+
+
+def tracker_trial(seed, *, poses=120, noise=0.025e-3, outliers=0, outlier_size=3e-3, held_out=500,
+                  robot="ur10e", **options):
+    """One simulated tracker calibration (see :func:`kinecal.calibration._simulate.tracker_cell`).
+
+    Calibrates with ``options`` (passed to :func:`kinecal.calibrate`) and with an oracle:
+    Levenberg-Marquardt over the same identifiable subset, without the bad rows, started at
+    the truth. Errors are against the noise-free truth at ``held_out`` random poses.
+
+    Returns
+    -------
+    dict with held-out mean errors (mm) ``given_mm``, ``ours_mm``, ``oracle_mm``, the true
+    and the flagged bad rows, the identified count and the result
+    """
+    rng = np.random.default_rng(seed)
+    given, actual = tracker_cell(rng, robot=robot)
+    q = random_configurations(given, poses, rng)
+    qh = random_configurations(given, held_out, rng)
+    data = simulate_measurements(actual, q, rng, noise=noise, outliers=outliers, outlier_size=outlier_size)
+    truth = forward_kinematics(actual, qh)[:, :3, 3]
+
+    def held(robot):
+        return float(np.linalg.norm(forward_kinematics(robot, qh)[:, :3, 3] - truth, axis=1).mean() * 1e3)
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        ours = calibrate(given, data, **options)
+        good = np.setdiff1d(np.arange(poses), data.meta["outliers"])
+        oracle = calibrate(given, data.subset(good), free=list(ours.identified), register=False)
+    return {"seed": seed, "given_mm": held(given), "ours_mm": held(ours.robot),
+            "oracle_mm": held(oracle.robot), "bad_rows": [int(i) for i in data.meta["outliers"]],
+            "flagged": list(ours.outliers), "identified": len(ours.identified), "result": ours,
+            "given": given, "actual": actual}
+
+
+# -- Monte Carlo of the uncertainty figures (docs/uncertainty.md) --------------------------------
+CASES = {  # robot, what calibrate holds, noise (m), the truth's joint and frame errors (m, rad)
+    "ur5": dict(robot="ur5-seed", fix=("base", "tool"), noise=0.02e-3),
+    "ur10e": dict(robot="ur10e", fix=(), noise=0.025e-3),
+}
+
+
+def uncertainty_trial(seed, *, case="ur5", poses=60, outliers=0, outlier_size=5e-3, frozen=None,
+                      held_out=500, cv=0, **options):
+    """One replicate of a calibration whose truth is known, for the honesty of its figures.
+
+    The truth perturbs the parameters that well-spread poses identify (0.3 mm, 0.03 deg on
+    the joints; 1 mm, 0.1 deg on base and tool), so the identified estimates have a true
+    value; a joint ``frozen`` (0-based) stays at one value in the fit data.
+
+    Returns
+    -------
+    dict with ``z`` (array, shape (p,), estimate minus truth over its standard error), ``dof``
+    (residual degrees of freedom), ``half95`` (array, shape (p,), the 95 % half-widths kinecal
+    gives), ``err`` (estimate minus truth), the predicted and the real rms position error of
+    the model over the configurations the prediction covers (``predicted_mm``, ``real_mm``), the
+    real held-out rms measurement error ``held_mm`` (fresh noisy rows, no outliers) and, with
+    ``cv``, the cross-validated ``cv_mm`` (rows not flagged) and ``cv_all_mm``; ``result``
+    """
+    spec = CASES[case]
+    rng = np.random.default_rng(seed)
+    if case == "ur10e":
+        given, _ = tracker_cell(rng, robot=spec["robot"])
+    else:
+        given = load_robot(spec["robot"])
+    q_ref = random_configurations(given, max(poses, 60), rng)
+    probe = simulate_measurements(given, q_ref, rng)
+    free = [n for n in given.param_names if not n.startswith(tuple(f"{f}." for f in spec["fix"]))]
+    names = list(identifiability(given, probe, free).identified)
+    angle = np.array([given.is_angle[given.index(n)] for n in names])
+    frame = np.array([n.startswith(("base.", "tool.")) for n in names])
+    sd = np.where(frame, np.where(angle, np.radians(0.1), 1e-3), np.where(angle, np.radians(0.03), 0.3e-3))
+    actual = given.with_params(np.array([given.param(n) for n in names]) + rng.normal(0.0, sd), names)
+    q = random_configurations(given, poses, rng)
+    if frozen is not None:
+        q[:, frozen] = q[0, frozen]
+    noise = spec["noise"]
+    data = simulate_measurements(actual, q, rng, noise=noise, outliers=outliers, outlier_size=outlier_size)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        res = calibrate(given, data, fix=list(spec["fix"]), **options)
+        pw = res.predicted_workspace(n=held_out, seed=seed)
+        qh = random_configurations(given, held_out, rng, limits=pw.get("limits"))
+        e = np.linalg.norm(forward_kinematics(res.robot, qh)[:, :3, 3]
+                           - forward_kinematics(actual, qh)[:, :3, 3], axis=1)
+        qm = random_configurations(given, held_out, rng)
+        meas = simulate_measurements(actual, qm, rng, noise=noise)
+        em = np.linalg.norm(forward_kinematics(res.robot, qm)[:, :3, 3] - meas.position, axis=1)
+        out = {"seed": seed, "result": res, "predicted_mm": pw["rms_mm"],
+               "real_mm": float(np.sqrt(np.mean(e ** 2)) * 1e3),
+               "held_mm": float(np.sqrt(np.mean(em ** 2)) * 1e3)}
+        if cv:
+            c = cross_validate(given, data, k=cv, rng=seed, flagged=res.outliers, fix=list(spec["fix"]),
+                               **options)
+            out["cv_mm"], out["cv_all_mm"] = c["rms_mm"], c["all"]["rms_mm"]
+    ident = [n for n in res.identified if n in names]
+    truth = np.array([actual.param(n) for n in ident])
+    est = np.array([res.robot.param(n) for n in ident])
+    se = np.array([res.std_errors[n] for n in ident])
+    out.update(err=est - truth, z=(est - truth) / se, dof=res.dof,
+               half95=np.array([res.intervals()[n] for n in ident]))
+    return out
+
+
+def summarise_trials(trials, clean_real=None) -> dict:
+    """What replicates of :func:`uncertainty_trial` say about the figures' honesty.
+
+    Returns
+    -------
+    dict with ``z2`` (mean z^2), ``cover`` (fraction of 95 % intervals holding the truth),
+    ``cover_normal`` (the same with normal quantiles), ``pred_real`` (rms predicted over rms
+    real error), ``real_mm``, ``pred_mm``; ``real_clean`` (real rms over ``clean_real``) where
+    given; ``cv_held``, ``cv_all_held`` (cross-validated rms over the real held-out rms)
+    where the trials cross-validated
+    """
+    z = np.concatenate([t["z"] for t in trials])
+    cover = np.concatenate([np.abs(t["err"]) <= t["half95"] for t in trials])
+    pred = np.sqrt(np.mean([t["predicted_mm"] ** 2 for t in trials]))
+    real = np.sqrt(np.mean([t["real_mm"] ** 2 for t in trials]))
+    out = {"z2": float(np.mean(z ** 2)), "cover": float(np.mean(cover)),
+           "cover_normal": float(np.mean(np.abs(z) <= 1.959963984540054)), "pred_real": float(pred / real),
+           "real_mm": float(real), "pred_mm": float(pred)}
+    if clean_real:
+        out["real_clean"] = float(real / clean_real)
+    if "cv_mm" in trials[0]:
+        held = np.sqrt(np.mean([t["held_mm"] ** 2 for t in trials]))
+        out["cv_held"] = float(np.sqrt(np.mean([t["cv_mm"] ** 2 for t in trials])) / held)
+        out["cv_all_held"] = float(np.sqrt(np.mean([t["cv_all_mm"] ** 2 for t in trials])) / held)
+    return out

@@ -1,0 +1,7 @@
+"""``python -m kinecal.cli``."""
+
+import sys
+
+from ._cli import main
+
+sys.exit(main())

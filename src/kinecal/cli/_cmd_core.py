@@ -1,0 +1,790 @@
+"""Commands: demo, calibrate, evaluate, simulate, robots, show (docs/cli.md).
+
+A thin layer: arguments in, library calls, tables and files out. Imports of the library
+stay inside the command functions so that ``kinecal --help`` starts quickly. Every output
+file is checked before the work starts and written atomically after it succeeded, so a
+failed run writes nothing.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+import threading
+import time
+from pathlib import Path
+
+from ._format import _jsonable, dumps_json, format_table
+
+
+# -- arguments shared by commands ---------------------------------------------------------------
+ROBOT_HELP = "built-in name (`kinecal robots`), robot YAML file or URDF file"
+
+
+def add_urdf_args(p):
+    p.add_argument("--tip", metavar="LINK", help="URDF: the measured link")
+    p.add_argument("--root", metavar="LINK", help="URDF: the chain's root link")
+
+
+def add_robot_args(p, flag="--robot", required=True):
+    p.add_argument(flag, required=required, metavar="ROBOT", help=ROBOT_HELP)
+    add_urdf_args(p)
+
+
+def add_data_args(p):
+    p.add_argument("--length-unit", choices=("m", "mm", "cm"), default="m",
+                   help="unit of lengths in the CSV where a header names none (default m)")
+    p.add_argument("--joint-unit", choices=("rad", "deg"), default="rad",
+                   help="unit of revolute joint values in the CSV where a header names none "
+                        "(default rad)")
+    add_joint_space_arg(p)
+
+
+def add_joint_space_arg(p):
+    p.add_argument("--joint-space", choices=("model", "controller"),
+                   help="joint values in files are the model's joints or the controller's axes "
+                        "(default controller where the robot declares controller_axes, else model)")
+
+
+def add_columns_arg(p):
+    p.add_argument("--columns", metavar="MAP",
+                   help="file columns for kinecal's names, e.g. x=x1,y=y1,z=z1 (default: the names)")
+
+
+def parse_columns(text):
+    """``"x=x1,y=y1"`` -> ``{"x": "x1", "y": "y1"}``; InputError on a malformed item."""
+    from .._errors import InputError
+    out = {}
+    for item in (text or "").split(","):
+        if not item.strip():
+            continue
+        key, sep, col = (t.strip() for t in item.partition("="))
+        if not sep or not key or not col:
+            raise InputError(f"--columns {text!r}: {item.strip()!r} is not NAME=COLUMN")
+        out[key] = col
+    return out
+
+
+ROBOT_SUFFIXES = (".yaml", ".yml", ".urdf")
+
+
+def _looks_like_robot(value) -> bool:
+    """A built-in robot's name (any case) or a robot file's suffix."""
+    from ..model._robots import BUILTIN
+    return (str(value).lower() in {k.lower() for k in BUILTIN}
+            or Path(str(value)).suffix.lower() in ROBOT_SUFFIXES)
+
+
+def check_robot_data_order(command, robot_arg, data_arg):
+    """InputError when ``kinecal COMMAND ROBOT DATA`` was given as ``DATA ROBOT``: a ``.csv``
+    where the robot goes, or a robot (a built-in name, a .yaml/.yml/.urdf file) where the
+    data goes and none where the robot goes."""
+    from .._errors import InputError
+    data_first = Path(robot_arg).suffix.lower() == ".csv"
+    robot_last = _looks_like_robot(data_arg)
+    if not (data_first or (robot_last and not _looks_like_robot(robot_arg))):
+        return
+    what = "a CSV file" if data_first else "not a built-in name nor a .yaml or .urdf file"
+    other = f", and {data_arg!r} looks like the robot" if robot_last else ""
+    swapped = f" (kinecal {command} {data_arg} {robot_arg})" if robot_last else ""
+    raise InputError(f"{robot_arg}: {what} where the robot goes{other}; the order is "
+                     f"`kinecal {command} ROBOT DATA`{swapped}")
+
+
+def load_robot_arg(args, value=None):
+    from ..formats._robotfile import load_robot
+    return load_robot(value if value is not None else args.robot, tip=args.tip, root=args.root)
+
+
+def add_points_args(p):
+    p.add_argument("--points", metavar="POINTS.txt",
+                   help="the measured points in their own file (label, x, y, z; an instrument's export), "
+                        "joined to DATA's joint rows")
+    p.add_argument("--join", choices=("label", "order"), default="label",
+                   help="--points: pair by DATA's label column (label, name or id) or by row order (default label)")
+    p.add_argument("--delimiter", choices=("comma", "semicolon", "tab", "space"),
+                   help="--points: how its columns are separated (default: told from its first line)")
+
+
+def load_data_arg(args, robot, path):
+    from ..model._axes import in_space, measurements_in_model, resolve_joint_space
+    from ..formats._data import read_measurements
+    space = resolve_joint_space(robot, getattr(args, "joint_space", None))
+    text = None
+    if getattr(args, "points", None):
+        from ..formats._points import joined_text, read_points
+        points = read_points(args.points, delimiter=args.delimiter, length_unit=args.length_unit)
+        text, unused = joined_text(path, points, args.join)
+        if unused:
+            warn(f"{args.points}: {len(unused)} points pair with no row of {path} (first: {unused[0]!r})")
+    data = read_measurements(path, in_space(robot, space), length_unit=args.length_unit, text=text,
+                             joint_unit=args.joint_unit, columns=parse_columns(getattr(args, "columns", None)))
+    return measurements_in_model(robot, data, space)
+
+
+def print_json(obj):
+    sys.stdout.write(dumps_json(obj))
+
+
+def warn(message):
+    from ..formats._validate import one_line
+    print(f"warning: {one_line(message)}", file=sys.stderr)
+
+
+# -- output files -------------------------------------------------------------------------------
+def check_output(path, inputs=(), *, folder_ok=False):
+    """Check before any work that ``path`` can be written and is none of the input files
+    (``kinecal.formats._io.check_output_path``: no folder, FIFO, device or read-only file; a symbolic
+    link is written through)."""
+    from .._errors import InputError
+    from ..formats._io import check_output_path
+    p = Path(path)
+    if folder_ok and p.is_dir():
+        return
+    check_output_path(path)
+    for src in inputs:
+        if src is not None and Path(src).exists() and p.exists() and p.resolve() == Path(src).resolve():
+            raise InputError(f"{path}: is an input file of this run; input files are never overwritten")
+
+
+def provenance(args, files=(), seed=None, **extra) -> dict:
+    """Where a result came from: input files with hashes, seed, version, command line.
+
+    ``files`` are ``(role, value)`` pairs: a path that exists is hashed, anything else (a
+    built-in robot's name) is recorded as a built-in.
+    """
+    import platform
+    import shlex
+    from datetime import datetime, timezone
+
+    import numpy as np
+    import scipy
+
+    from .. import __version__
+    from ..formats._io import sha256_file
+    out = []
+    for role, value in files:
+        if value is None:
+            continue
+        p = Path(str(value))
+        if p.is_file():
+            out.append({"role": role, "path": str(value), "sha256": sha256_file(p)})
+        else:
+            out.append({"role": role, "builtin": str(value)})
+    argv = getattr(args, "argv", None)
+    return {
+        "kinecal_version": __version__,
+        "command": "kinecal " + " ".join(shlex.quote(a) for a in argv) if argv is not None else "",
+        "seed": seed,
+        "files": out,
+        "created_utc": datetime.now(timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ"),
+        "python": platform.python_version(),
+        "numpy": np.__version__,
+        "scipy": scipy.__version__,
+        **extra,
+    }
+
+
+def resolve_seed(seed):
+    """The seed given, or a fresh one (to be printed and recorded)."""
+    if seed is not None:
+        return int(seed)
+    import numpy as np
+    return int(np.random.SeedSequence().entropy % (2 ** 32))
+
+
+# -- progress -----------------------------------------------------------------------------------
+class progress:
+    """A ticking ``message ... 3 s`` line on stderr for work that takes more than ``delay``;
+    where the work reports how far it has come (:mod:`kinecal._progress`), the line shows
+    the step, the percentage and the time left (``planning: bounding 42% ... 31 s, about
+    40 s left``).
+
+    Shown only where stderr is a terminal (logs, pipes and ``--json`` stdout stay clean); the
+    line is erased when the work ends.
+    """
+
+    def __init__(self, message, stream=None, delay=1.0, interval=0.5):
+        self.message = message
+        self.stream = stream if stream is not None else sys.stderr
+        self.delay, self.interval = delay, interval
+        self.shown = False
+        self.fraction, self.stage = None, ""
+        self._width = 0
+        self._stop = threading.Event()
+        self._thread = None
+        self._listen = None
+
+    def _tty(self):
+        try:
+            return bool(self.stream.isatty())
+        except (AttributeError, ValueError):
+            return False
+
+    def _hear(self, fraction, stage):
+        self.fraction, self.stage = fraction, stage
+
+    def line(self, elapsed) -> str:
+        """The text of the line after ``elapsed`` seconds."""
+        f = self.fraction
+        if f is None:
+            return f"{self.message} ... {elapsed:.0f} s"
+        text = f"{self.message}: {self.stage + ' ' if self.stage else ''}{100 * f:.0f}% ... {elapsed:.0f} s"
+        if 0.02 <= f < 1.0:
+            text += f", about {elapsed * (1 - f) / f:.0f} s left"
+        return text
+
+    def _run(self):
+        t0 = time.perf_counter()
+        if self._stop.wait(self.delay):
+            return
+        while True:
+            text = self.line(time.perf_counter() - t0)
+            self.stream.write("\r" + text.ljust(self._width) + " ")
+            self.stream.flush()
+            self._width = max(self._width, len(text))
+            self.shown = True
+            if self._stop.wait(self.interval):
+                return
+
+    def __enter__(self):
+        if self._tty():
+            from .._progress import listening
+            self._listen = listening(self._hear)
+            self._listen.__enter__()
+            self._thread = threading.Thread(target=self._run, daemon=True)
+            self._thread.start()
+        return self
+
+    def __exit__(self, *exc):
+        self._stop.set()
+        if self._listen is not None:
+            self._listen.__exit__(*exc)
+        if self._thread is not None:
+            self._thread.join()
+            if self.shown:
+                self.stream.write("\r" + " " * (self._width + 2) + "\r")
+                self.stream.flush()
+        return False
+
+
+# -- tables -------------------------------------------------------------------------------------
+def unit_of(robot, name):
+    """Display unit and factor from SI of one parameter: ``("deg", 57.3)`` or ``("mm", 1000)``."""
+    return ("deg", 180.0 / math.pi) if robot.is_angle[robot.index(name)] else ("mm", 1e3)
+
+
+def _num(v, digits=4):
+    """``v`` with ``digits`` decimals; a value that rounds to zero prints as 0, not -0."""
+    if v is None:
+        return ""
+    text = f"{v:.{digits}f}"
+    return text[1:] if text.startswith("-") and not text.strip("-0.") else text
+
+
+def parameter_table(result) -> str:
+    """Identified parameters: nominal, identified, correction, standard error and the 95 %
+    interval's half-width (Student t, ``result.dof``), in mm or deg."""
+    rows = []
+    ci = result.intervals(0.95)
+    for n in result.identified:
+        unit, f = unit_of(result.nominal, n)
+        se, h = result.std_errors.get(n), ci.get(n)
+        rows.append([n, _num(result.nominal.param(n) * f), _num(result.robot.param(n) * f),
+                     _num(result.corrections[n] * f, 4), _num(None if se is None else se * f, 4),
+                     _num(None if h is None else h * f, 4), unit])
+    return format_table(["parameter", "nominal", "identified", "correction", "std error", "95% +-", "unit"], rows)
+
+
+def held_table(result) -> str:
+    """Parameters held at their given values, with the reason."""
+    rows = [[n, why] for n, why in result.unidentifiable.items()]
+    return format_table(["held parameter", "why"], rows, left=2) if rows else "(none)"
+
+
+def _error_line(label, e):
+    import numpy as np
+    e = np.asarray(e) * 1e3
+    return (f"{label}: mean {e.mean():.4f} mm, rms {np.sqrt(np.mean(e ** 2)):.4f} mm, "
+            f"max {e.max():.4f} mm")
+
+
+# -- calibrate ----------------------------------------------------------------------------------
+def _check_fraction(value, flag):
+    from .._errors import InputError
+    if not 0.0 < value < 1.0:
+        raise InputError(f"{flag} {value}: must be a fraction between 0 and 1 (0.3 holds out 30%)")
+
+
+def _check_positive(value, flag):
+    from .._errors import InputError
+    if value is not None and not (math.isfinite(value) and value > 0):
+        raise InputError(f"{flag} {value}: must be a positive number")
+
+
+def holdout_errors(before_robot, after_robot, data, prefix="holdout_") -> dict:
+    """Position (and orientation) errors on rows not used for fitting, before and after."""
+    from ..calibration._evaluate import evaluate
+    b = evaluate(before_robot, data)
+    a = evaluate(after_robot, data)
+    out = {f"{prefix}n": a["n"]}
+    for k in ("mean_mm", "rms_mm", "max_mm", "mean_deg", "max_deg"):
+        if k in a:
+            out[f"{prefix}{k}"] = a[k]
+            out[f"{prefix}before_{k}"] = b[k]
+    return out
+
+
+def _rows_of_file(message, fit_idx):
+    """The engine's ``(0-based: i, j)`` rows of the fit data as rows of the whole file."""
+    import re
+
+    def to_file(m):
+        rows = ", ".join(str(int(fit_idx[int(i)])) for i in m.group(1).split(","))
+        return f"(0-based rows of the file: {rows}{m.group(2) or ''})"
+    return re.sub(r"\(0-based: ([0-9][0-9, ]*)(\.\.\.)?\)", to_file, message)
+
+
+def cmd_calibrate(args):
+    import numpy as np
+
+    from .. import __version__
+    from ..calibration._errormodels import candidate_parameters
+    from ..calibration._evaluate import cross_validate, split_holdout
+    from ..calibration._identify import calibrate
+    from ..formats._io import commit_outputs, write_atomic
+    from ..formats._robotfile import robot_file_text
+    from ..calibration._trust import verdict
+
+    if args.holdout is not None:
+        _check_fraction(args.holdout, "--holdout")
+    _check_positive(args.prior_sigma_mm, "--prior-sigma-mm")
+    _check_positive(args.prior_sigma_deg, "--prior-sigma-deg")
+    inputs = (args.data, args.robot)
+    check_output(args.out, inputs)
+    if args.report:
+        check_output(args.report, inputs)
+        if Path(args.report).resolve() == Path(args.out).resolve():
+            from .._errors import InputError
+            raise InputError(f"{args.report}: --report and --out name the same file")
+    _check_positive(args.sigma_mm, "--sigma-mm")
+    _check_positive(args.sigma_deg, "--sigma-deg")
+    robot = load_robot_arg(args)
+    data = load_data_arg(args, robot, args.data)
+    if args.sigma_mm is not None or args.sigma_deg is not None:
+        data = data.with_sigmas(None if args.sigma_mm is None else args.sigma_mm * 1e-3,
+                                None if args.sigma_deg is None else math.radians(args.sigma_deg))
+    seed = resolve_seed(args.seed) if (args.holdout or args.cv) else args.seed
+    fit_idx, ho_idx = np.arange(len(data)), np.array([], dtype=int)
+    if args.holdout:
+        fit_idx, ho_idx = split_holdout(len(data), args.holdout, rng=seed)
+        if len(ho_idx) == 0 or len(fit_idx) == 0:
+            from .._errors import InputError
+            raise InputError(f"{args.data}: --holdout {args.holdout} of {len(data)} rows leaves "
+                             f"{len(fit_idx)} to fit and {len(ho_idx)} to check")
+    fit = data.subset(fit_idx) if len(ho_idx) else data
+    held = data.subset(ho_idx) if len(ho_idx) else None
+    if args.cv is not None and not 2 <= args.cv <= len(fit):
+        from .._errors import InputError
+        raise InputError(f"--cv {args.cv}: needs 2 <= K <= the number of rows fitted ({len(fit)})")
+    kwargs = dict(fix=[s for s in (args.fix or "").split(",") if s.strip()],
+                  free=candidate_parameters(robot, args.model), method=args.method, loss=args.loss,
+                  prior_sigma_length=None if args.prior_sigma_mm is None else args.prior_sigma_mm * 1e-3,
+                  prior_sigma_angle=None if args.prior_sigma_deg is None else math.radians(args.prior_sigma_deg),
+                  drop_outliers=args.drop_outliers)
+    with progress(f"calibrating: {len(fit)} rows, {len(kwargs['free'])} candidate parameters"):
+        res = calibrate(robot, fit, **kwargs)
+    summary = res.summary()
+    summary["outliers"] = [int(fit_idx[i]) for i in res.outliers]  # rows of the whole file
+    summary["data"] = str(args.data)
+    summary["robot"] = str(args.robot)
+    summary["model"] = args.model
+    summary["out"] = str(args.out)
+    if seed is not None:
+        summary["seed"] = seed
+    if held is not None:
+        summary.update(holdout_errors(robot, res.robot, held))
+        summary["holdout_fraction"] = args.holdout
+        summary["holdout_rows"] = [int(i) for i in ho_idx]
+    cv = None
+    if args.cv:
+        with progress(f"cross-validating: {args.cv} folds of {len(fit)} rows"):
+            cv = cross_validate(robot, fit, k=args.cv, rng=seed, flagged=res.outliers, **kwargs)
+        # the accuracy figure is that of the rows not flagged; all rows' beside it
+        summary.update({"cv_k": cv["k"], "cv_n": cv["n"], "cv_mean_mm": cv["mean_mm"], "cv_rms_mm": cv["rms_mm"],
+                        "cv_max_mm": cv["max_mm"], "cv_folds": cv["folds"], "cv_flagged": cv["flagged"],
+                        **{f"cv_all_{k}": cv["all"][k] for k in ("mean_mm", "rms_mm", "max_mm")}})
+    level, reasons = verdict(res, cv)
+    summary["verdict"] = {"level": level, "reasons": reasons}
+    prov = provenance(args, [("data", args.data), ("robot", args.robot)], seed=seed)
+    calib = {k: summary[k] for k in ("rank", "rms_mm", "mean_mm", "max_mm", "method", "loss", "model")}
+    calib.update({"n": len(fit), "identified": list(res.identified),
+                  "data": prov["files"], "kinecal_version": __version__, "created_utc": prov["created_utc"]})
+    for k in ("holdout_n", "holdout_mean_mm", "holdout_max_mm", "seed"):
+        if k in summary:
+            calib[k] = summary[k]
+    robot_text = robot_file_text(res.robot, args.out, calibration=_jsonable(calib))  # fails before any write
+    if args.report:
+        from ..report._report import write_report
+        with progress("writing the report"):
+            write_report(args.report, res, holdout=held, data=fit, provenance=prov, cv=cv)
+    write_atomic(args.out, robot_text)
+    commit_outputs()  # the robot and the report together
+    for w in res.warnings:
+        warn(_rows_of_file(w, fit_idx))
+    if args.json:
+        print_json(summary)
+    else:
+        print(calibration_text(args, robot, fit, res, summary, cv))
+    return 0
+
+
+def calibration_text(args, robot, fit, res, summary, cv=None) -> str:
+    """The human output of ``calibrate``: parameters, held ones, errors, what was written."""
+    from ..calibration._trust import cv_text, format_verdict, predicted_text, sigma_line
+    s = summary
+    out = [f"kinecal calibrate: {len(fit)} rows of {args.data}"
+           f"{f' ({fit.n_rotation} with orientation)' if fit.n_rotation else ''}, robot {robot.name}, "
+           f"model {args.model}, method {args.method}, loss {args.loss}"]
+    if res.registration:
+        out.append(f"start: {res.registration}")
+    out += [f"identified {len(res.identified)} of {len(robot.param_names)} parameters "
+            f"(rank {res.rank}, condition number {res.condition_number:.3g} of the scaled Jacobian)", "",
+            parameter_table(res), "", "held at their given values (not estimated):", held_table(res), ""]
+    used = res.used_rows if res.used_rows is not None else slice(None)
+    n = len(res.errors_after[used])
+    out.append(_error_line(f"fit rows ({n}), before", res.errors_before[used]))
+    out.append(_error_line(f"fit rows ({n}), after ", res.errors_after[used]))
+    if "mean_deg" in s:
+        out.append(f"orientation after: mean {s['mean_deg']:.4f} deg, max {s['max_deg']:.4f} deg")
+    if s["outliers"]:
+        out.append(f"outliers (0-based rows): {', '.join(map(str, s['outliers']))}")
+    if "holdout_n" in s:
+        out.append(f"held-out rows ({s['holdout_n']}, seed {s['seed']}): mean {s['holdout_before_mean_mm']:.4f}"
+                   f" -> {s['holdout_mean_mm']:.4f} mm, max {s['holdout_before_max_mm']:.4f} -> "
+                   f"{s['holdout_max_mm']:.4f} mm")
+    if cv is not None:
+        out.append(cv_text(cv, s.get("seed")))
+    out.append(predicted_text(s["predicted"]))
+    out.append(sigma_line(res, fit))
+    out.append(format_verdict(s["verdict"]["level"], s["verdict"]["reasons"]))
+    out.append(f"wrote {args.out}" + (f" and {args.report}" if args.report else ""))
+    return "\n".join(out)
+
+
+# -- evaluate -----------------------------------------------------------------------------------
+def cmd_evaluate(args):
+    import numpy as np
+
+    from ..calibration._evaluate import evaluate
+    check_robot_data_order("evaluate", args.robot_file, args.data)
+    robot = load_robot_arg(args, args.robot_file)
+    data = load_data_arg(args, robot, args.data)
+    out = evaluate(robot, data)
+    errors = out.pop("errors_m")
+    angles = out.pop("errors_rad")
+    if args.worst is not None and args.worst < 1:
+        from .._errors import InputError
+        raise InputError(f"--worst {args.worst}: must be at least 1")
+    worst = [int(i) for i in np.argsort(-errors, kind="stable")[:args.worst or 0]]
+    if worst:
+        out["worst"] = [{"row": i, "line": int(data.rows[i]) + 1, "error_mm": float(errors[i] * 1e3),
+                         **({"error_deg": float(np.degrees(angles[i]))} if np.isfinite(angles[i]) else {})}
+                        for i in worst]
+    if args.json:
+        print_json(out)
+        return 0
+    print(f"{robot.name} against {out['n']} rows of {args.data}")
+    rows = [["position", "mm", f"{out['mean_mm']:.4f}", f"{out['rms_mm']:.4f}", f"{out['max_mm']:.4f}"]]
+    if "mean_deg" in out:
+        rows.append(["orientation", "deg", f"{out['mean_deg']:.4f}", "", f"{out['max_deg']:.4f}"])
+    print(format_table(["error", "unit", "mean", "rms", "max"], rows, left=2))
+    if worst:
+        print(f"\nthe {len(worst)} largest position errors:")
+        print(format_table(["row", "file line", "position [mm]", "orientation [deg]"],
+                           [[w["row"], w["line"], _num(w["error_mm"]), _num(w.get("error_deg"))]
+                            for w in out["worst"]], left=0))
+    else:
+        i = int(errors.argmax())
+        print(f"largest position error at row {i} (0-based, file line {int(data.rows[i]) + 1})")
+    return 0
+
+
+# -- simulate -----------------------------------------------------------------------------------
+def cmd_simulate(args):
+    from ..formats._data import write_measurements
+    from .._errors import InputError
+    from ..formats._io import commit_outputs, write_atomic
+    from ..formats._robotfile import dict_from_robot, robot_file_text
+    from ..calibration._simulate import random_configurations, random_robot, simulate_measurements
+
+    if args.poses is not None and args.poses < 1:
+        raise InputError(f"--poses {args.poses}: must be at least 1")
+    for v, flag in ((args.noise_mm, "--noise-mm"), (args.noise_deg, "--noise-deg"), (args.outlier_mm, "--outlier-mm"),
+                    (args.perturb_mm, "--perturb-mm"), (args.perturb_deg, "--perturb-deg")):
+        if v is not None and not (math.isfinite(v) and v >= 0):
+            raise InputError(f"{flag} {v}: must be zero or positive")
+    meta_path = str(args.out) + ".json"
+    inputs = (args.robot, args.actual, args.joints)
+    for path in (args.out, meta_path, args.save_actual):
+        if path:
+            check_output(path, inputs)
+    robot = load_robot_arg(args)
+    seed = resolve_seed(args.seed)
+    import numpy as np
+    rng = np.random.default_rng(seed)
+    if args.actual:
+        actual = load_robot_arg(args, args.actual)
+        if actual.n_joints != robot.n_joints:
+            raise InputError(f"{args.actual}: {actual.n_joints} joints, robot {robot.name!r} has "
+                             f"{robot.n_joints}")
+        perturbation = None
+    elif args.perturb_mm is not None:
+        deg = args.perturb_deg if args.perturb_deg is not None else math.degrees(args.perturb_mm * 1e-3)
+        actual = random_robot(robot, rng, length_sigma=args.perturb_mm * 1e-3, angle_sigma=math.radians(deg))
+        perturbation = {"length_sigma_mm": args.perturb_mm, "angle_sigma_deg": deg}
+    else:
+        actual, perturbation = robot, None
+    from ..model._axes import in_space, measurements_in_space, model_joints, resolve_joint_space
+    space = resolve_joint_space(robot, args.joint_space)
+    if args.joints:
+        from ..plan._plan import read_joints  # warns on joints outside the limits, degrees as radians
+        q = model_joints(robot, read_joints(args.joints, in_space(robot, space), joint_unit=args.joint_unit), space)
+    else:
+        q = random_configurations(robot, args.poses, rng)
+    n_poses = len(q)
+    if not 0 <= args.outliers <= n_poses:
+        raise InputError(f"--outliers {args.outliers}: must be between 0 and the number of poses ({n_poses})")
+    data = simulate_measurements(actual, q, rng, noise=args.noise_mm * 1e-3,
+                                 angle_noise=math.radians(args.noise_deg), orientation=args.orientation,
+                                 outliers=args.outliers, outlier_size=args.outlier_mm * 1e-3,
+                                 source=str(args.out))
+    meta = {"seed": seed, "poses": n_poses, "joints": args.joints, "noise_mm": args.noise_mm,
+            "noise_deg": args.noise_deg if args.orientation else None, "orientation": args.orientation,
+            "perturbation": perturbation, "units": "m, rad",
+            "outliers": [int(i) for i in data.meta["outliers"]], "outlier_mm": args.outlier_mm if args.outliers else None,
+            "provenance": provenance(args, [("robot", args.robot), ("actual", args.actual), ("joints", args.joints)],
+                                     seed=seed),
+            "actual_robot": dict_from_robot(actual)}
+    texts = {meta_path: dumps_json(meta)}  # every file's text first: a failure writes nothing
+    if args.save_actual:
+        texts[args.save_actual] = robot_file_text(actual, args.save_actual)
+    write_measurements(args.out, measurements_in_space(robot, data, space))
+    for path, text in texts.items():
+        write_atomic(path, text)
+    commit_outputs()  # the CSV, its .json and the actual robot together
+    print(f"wrote {n_poses} simulated measurements of {actual.name if args.actual else robot.name}"
+          f"{' (perturbed)' if perturbation else ''} to {args.out} (seed {seed}, noise {args.noise_mm} mm"
+          f"{f', {args.noise_deg} deg' if args.orientation else ''}); how: {meta_path}"
+          + (f"; actual robot: {args.save_actual}" if args.save_actual else ""))
+    return 0
+
+
+# -- robots, show -------------------------------------------------------------------------------
+def cmd_robots(args):
+    from ..model._robots import BUILTIN
+    rows = []
+    for name in sorted(BUILTIN):
+        r = BUILTIN[name]()
+        rows.append([name, r.n_joints, r.convention.value, r.meta.get("source", "")])
+    print(format_table(["name", "joints", "convention", "source"], rows, left=4))
+    return 0
+
+
+def _limits_cell(robot, i):
+    import numpy as np
+    lo, hi = robot.limits[i]
+    if not (np.isfinite(lo) and np.isfinite(hi)):
+        return "none"
+    f = 180.0 / math.pi if robot.joint_types[i].value == "revolute" else 1e3
+    return f"{lo * f:.1f} .. {hi * f:.1f}"
+
+
+def robot_table(robot) -> str:
+    """A robot's joint table with units (mm, deg), then its base and tool frames."""
+    from ..model._model import Convention, FRAME_PARAMS, dh_rows
+    kind = "chain" if robot.convention is Convention.CHAIN else f"{robot.convention.value} DH"
+    lines = [f"{robot.name}: {kind}, {robot.n_joints} joints" + (f"  ({robot.meta['source']})" if robot.meta.get("source") else "")]
+    if robot.convention is Convention.CHAIN:
+        rows = []
+        for e in robot.elements:
+            if e.name.startswith(("base.", "tool.")):
+                continue
+            unit, f = unit_of(robot, e.name)
+            rows.append([e.name, e.motion.value, " ".join(f"{a:g}" for a in e.axis), _num(e.value * f), unit,
+                         robot.joint_names[e.joint] if e.joint >= 0 else ""])
+        lines.append(format_table(["element", "motion", "axis", "value", "unit", "joint"], rows, left=3))
+    else:
+        keys = ("theta", "d", "a", "alpha", "beta") if robot.convention is Convention.STANDARD else ("alpha", "a", "theta", "d")
+        head = ["joint", "type"] + [f"{k} [{'mm' if k in ('d', 'a') else 'deg'}]" for k in keys] + ["limits [deg|mm]"]
+        rows = []
+        for i, row in enumerate(dh_rows(robot)):
+            cells = [_num(row[k] * (1e3 if k in ("d", "a") else 180.0 / math.pi)) for k in keys]
+            rows.append([robot.joint_names[i], robot.joint_types[i].value] + cells + [_limits_cell(robot, i)])
+        lines.append(format_table(head, rows, left=2))
+    for prefix in ("base", "tool"):
+        v = {n: robot.param(f"{prefix}.{n}") for n in FRAME_PARAMS}
+        xyz = " ".join(_num(v[k] * 1e3) for k in ("x", "y", "z"))
+        rpy = " ".join(_num(math.degrees(v[k])) for k in ("roll", "pitch", "yaw"))
+        lines.append(f"{prefix}: xyz [mm] {xyz}   rpy [deg] {rpy}")
+    from ..model._axes import axis_map_lines
+    return "\n".join(lines + axis_map_lines(robot))
+
+
+def cmd_show(args):
+    robot = load_robot_arg(args, args.robot_file)
+    if args.yaml:
+        from ..formats._robotfile import dumps_robot
+        print(dumps_robot(robot), end="")
+    else:
+        print(robot_table(robot))
+    return 0
+
+
+# -- demo ---------------------------------------------------------------------------------------
+def cmd_demo(args):
+    from ._demo import DEMO_FILES, format_demo, run_demo, write_demo
+    from .._errors import InputError
+    from ..formats._io import commit_outputs
+    if args.poses < 1 or args.holdout < 1:
+        raise InputError("--poses and --holdout must be at least 1")
+    if not (math.isfinite(args.noise_mm) and args.noise_mm >= 0):
+        raise InputError(f"--noise-mm {args.noise_mm}: must be zero or positive")
+    out = Path(args.out)
+    if out.exists() and not out.is_dir():
+        raise InputError(f"{out}: exists and is not a folder")
+    if not out.parent.is_dir():
+        raise InputError(f"{out}: folder {out.parent} does not exist")
+    for path in ([out / name for name in DEMO_FILES] if out.is_dir() else [out]):
+        check_output(path)  # a new folder: that one can be made where it is to be
+    seed = resolve_seed(args.seed)
+    with progress(f"demo: simulating and calibrating {args.poses} poses"):
+        demo = run_demo(poses=args.poses, holdout=args.holdout, noise_mm=args.noise_mm, seed=seed,
+                        free_frames=args.free_frames, method=args.method)
+    print(format_demo(demo))
+    prov = provenance(args, [("reference", "ur5-seed"), ("actual", "ur5-seed-actual")], seed=seed,
+                      simulation=f"{args.poses} fit + {args.holdout} held-out random poses, flange "
+                                 f"positions with noise sigma {args.noise_mm:g} mm per axis, base and "
+                                 f"tool {'estimated' if args.free_frames else 'held at identity'}")
+    with progress("demo: writing the report"):
+        paths = write_demo(demo, out, prov)
+        commit_outputs()  # the three files together
+    print(f"\nwrote {', '.join(str(p) for p in paths)}")
+    return 0
+
+
+def register(sub):
+    p = sub.add_parser("demo", help="the seed's simulation end to end (reference and actual UR5 DH)",
+                       description="Simulate the seed's experiment: random poses of the 'actual' UR5, "
+                                   "measured flange positions with laser-tracker noise, identification "
+                                   "from the reference DH, errors on held-out poses.")
+    p.add_argument("--out", default="demo-output", metavar="DIR",
+                   help="folder for summary.json, calibrated.yaml and report.html (default demo-output)")
+    p.add_argument("--noise-mm", type=float, default=0.02, metavar="MM",
+                   help="position noise sigma per axis in mm (default 0.02, a laser tracker; "
+                        "0 for the seed's exact case)")
+    p.add_argument("--poses", type=int, default=200, metavar="N", help="poses to fit (default 200)")
+    p.add_argument("--holdout", type=int, default=100, metavar="N",
+                   help="further poses, not fitted, to check on (default 100)")
+    p.add_argument("--seed", type=int, default=1, metavar="S", help="random seed (default 1)")
+    p.add_argument("--method", default="lm", choices=("lm", "gauss-newton"),
+                   help="solver: Levenberg-Marquardt (default) or the seed's Gauss-Newton")
+    p.add_argument("--free-frames", action="store_true",
+                   help="also estimate base and tool (a tracker set up anywhere); the seed "
+                        "measures the flange in the robot base, so by default they are held")
+    p.set_defaults(func=cmd_demo)
+
+    p = sub.add_parser("calibrate", help="identify a robot's parameters from measurements",
+                       description="Identify the parameters of ROBOT from the measurements in DATA "
+                                   "and write the calibrated robot to OUT.")
+    p.add_argument("data", metavar="DATA", help="measurement CSV (see docs/cli.md)")
+    add_robot_args(p)
+    p.add_argument("--out", required=True, metavar="OUT", help="calibrated robot file to write (YAML; a URDF where OUT ends in .urdf)")
+    p.add_argument("--fix", metavar="LIST",
+                   help="comma-separated parameters, groups (base, tool, joints, offsets, jointN) "
+                        "or globs to hold at their given values")
+    p.add_argument("--model", default="full", choices=("full", "joint-offsets", "registration"),
+                   help="error model: which parameters are candidates (default full)")
+    p.add_argument("--method", default="lm", choices=("lm", "gauss-newton"),
+                   help="solver: Levenberg-Marquardt (default) or the seed's Gauss-Newton")
+    p.add_argument("--loss", default="linear", choices=("linear", "huber", "soft_l1"),
+                   help="robust loss (default linear: least squares)")
+    p.add_argument("--holdout", type=float, metavar="FRACTION",
+                   help="hold out this fraction of the rows (at random, --seed) and report errors on them")
+    p.add_argument("--cv", type=int, metavar="K", help="also report K-fold cross-validated errors")
+    p.add_argument("--seed", type=int, metavar="S",
+                   help="seed of the --holdout split and --cv folds (default: a fresh one, printed)")
+    p.add_argument("--drop-outliers", action="store_true", help="refit once without the flagged outliers")
+    p.add_argument("--prior-sigma-mm", type=float, metavar="X",
+                   help="Gaussian prior (mm) on the joint lengths around their given values")
+    p.add_argument("--prior-sigma-deg", type=float, metavar="Y",
+                   help="Gaussian prior (deg) on the joint angles around their given values")
+    p.add_argument("--sigma-mm", type=float, metavar="X",
+                   help="position measurement sigma per axis in mm, for every row (default: the "
+                        "file's sigma_p column, else 0.1)")
+    p.add_argument("--sigma-deg", type=float, metavar="Y",
+                   help="orientation measurement sigma per axis in deg, for every row (default: the "
+                        "file's sigma_r column, else 0.0573, i.e. 1 mrad)")
+    p.add_argument("--report", metavar="HTML", help="also write a self-contained HTML report")
+    p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    add_data_args(p)
+    add_points_args(p)
+    add_columns_arg(p)
+    p.set_defaults(func=cmd_calibrate)
+
+    p = sub.add_parser("evaluate", help="errors of a model against measurements")
+    p.add_argument("robot_file", metavar="ROBOT", help=ROBOT_HELP)
+    p.add_argument("data", metavar="DATA", help="measurement CSV")
+    add_urdf_args(p)
+    p.add_argument("--worst", type=int, metavar="N", help="also list the N rows with the largest errors")
+    p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    add_data_args(p)
+    add_points_args(p)
+    add_columns_arg(p)
+    p.set_defaults(func=cmd_evaluate)
+
+    p = sub.add_parser("simulate", help="write simulated measurements of a robot",
+                       description="Random poses within the joint limits of ROBOT (or the poses "
+                                   "of --joints POSES.csv), measured on an "
+                                   "actual robot (--actual, or ROBOT perturbed by --perturb-mm, or "
+                                   "ROBOT itself) with Gaussian noise. Writes the CSV (SI units) and "
+                                   "OUT.json with the seed and the actual robot.")
+    add_robot_args(p)
+    group = p.add_mutually_exclusive_group()
+    group.add_argument("--actual", metavar="ROBOT2", help="the robot that is measured")
+    group.add_argument("--perturb-mm", type=float, metavar="X",
+                       help="measure ROBOT with Gaussian errors of sigma X mm on its joint lengths")
+    p.add_argument("--perturb-deg", type=float, metavar="Y",
+                   help="with --perturb-mm: sigma of the joint angle errors in deg "
+                        "(default: X mm at 1 m, i.e. X/1000 rad)")
+    where = p.add_mutually_exclusive_group(required=True)
+    where.add_argument("--poses", type=int, metavar="N", help="number of measurements, at random poses")
+    where.add_argument("--joints", metavar="POSES.csv",
+                       help="measure at these configurations instead (the joint columns of any CSV, "
+                            "e.g. a `kinecal plan` output; SI, or --joint-unit)")
+    p.add_argument("--joint-unit", choices=("rad", "deg"), default="rad",
+                   help="unit of revolute joints in --joints without a unit in the header (default rad)")
+    add_joint_space_arg(p)
+    p.add_argument("--out", required=True, metavar="DATA.csv", help="measurement CSV to write")
+    p.add_argument("--noise-mm", type=float, default=0.02, metavar="MM",
+                   help="position noise sigma per axis in mm (default 0.02)")
+    p.add_argument("--orientation", action="store_true", help="full-pose measurements (rx, ry, rz)")
+    p.add_argument("--noise-deg", type=float, default=0.01, metavar="DEG",
+                   help="with --orientation: orientation noise sigma per axis in deg (default 0.01)")
+    p.add_argument("--outliers", type=int, default=0, metavar="K",
+                   help="K rows (at random) get an extra error of --outlier-mm in a random direction (default 0)")
+    p.add_argument("--outlier-mm", type=float, default=5.0, metavar="MM",
+                   help="size of the outliers' extra error in mm (default 5)")
+    p.add_argument("--seed", type=int, metavar="S", help="random seed (default: a fresh one, printed)")
+    p.add_argument("--save-actual", metavar="FILE", help="also write the measured robot as a robot file (a URDF where FILE ends in .urdf)")
+    p.set_defaults(func=cmd_simulate)
+
+    p = sub.add_parser("robots", help="list the built-in robots")
+    p.set_defaults(func=cmd_robots)
+
+    p = sub.add_parser("show", help="print a robot's parameters (mm, deg)")
+    p.add_argument("robot_file", metavar="ROBOT", help=ROBOT_HELP)
+    add_urdf_args(p)
+    p.add_argument("--yaml", action="store_true", help="print the robot file (SI units) instead")
+    p.set_defaults(func=cmd_show)

@@ -1,0 +1,450 @@
+"""Measurements: joint readings with measured points or frames, and their CSV files."""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+import re
+import warnings
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .._errors import InputError
+from ..model._model import JointType, _suggest
+from ..model._transforms import matrix_from_rotvec, rotvec_from_matrix
+from ._validate import column_numbers, magnitude_limit, measurement_warnings, warn
+from ._io import read_text, write_atomic
+
+LENGTH_UNITS = {"m": 1.0, "mm": 1e-3, "cm": 1e-2}
+ANGLE_UNITS = {"rad": 1.0, "deg": math.pi / 180.0, "°": math.pi / 180.0}
+# the Universal Robots pendant's column names (joint readings) and their joint numbers
+UR_PENDANT_JOINTS = {"base": 1, "shoulder": 2, "elbow": 3, "wrist 1": 4, "wrist 2": 5, "wrist 3": 6}
+
+
+@dataclass(frozen=True, eq=False)
+class Measurements:
+    """A set of M measurements of one robot.
+
+    Attributes
+    ----------
+    q : array, shape (M, n), joint values (rad, m)
+    position : array, shape (M, 3), measured point in the measurement frame (m)
+    rotation : array, shape (M, 3, 3), measured frame orientation (identity where none)
+    has_rotation : array, shape (M,), bool: the row is a full-pose measurement
+    sigma_p : array, shape (M,), position standard deviation per axis (m)
+    sigma_r : array, shape (M,), orientation standard deviation per axis (rad)
+    rows : array, shape (M,), the data row of each measurement (1-based, after the header)
+    source : str
+    """
+
+    q: np.ndarray
+    position: np.ndarray
+    rotation: np.ndarray = None
+    has_rotation: np.ndarray = None
+    sigma_p: np.ndarray = None
+    sigma_r: np.ndarray = None
+    rows: np.ndarray = None
+    source: str = "measurements"
+    joint_names: tuple = ()
+    meta: dict = field(default_factory=dict)
+
+    def __post_init__(self):
+        q = np.atleast_2d(np.asarray(self.q, dtype=float))
+        M = q.shape[0]
+        p = np.asarray(self.position, dtype=float)
+        if p.shape != (M, 3):
+            raise InputError(f"{self.source}: positions must have shape ({M}, 3), got {p.shape}")
+        rot = self.rotation
+        has = self.has_rotation
+        if rot is None:
+            rot = np.broadcast_to(np.eye(3), (M, 3, 3)).copy()
+            has = np.zeros(M, dtype=bool) if has is None else np.asarray(has, dtype=bool)
+        else:
+            rot = np.asarray(rot, dtype=float)
+            if rot.shape != (M, 3, 3):
+                raise InputError(f"{self.source}: rotations must have shape ({M}, 3, 3), got {rot.shape}")
+            has = np.ones(M, dtype=bool) if has is None else np.asarray(has, dtype=bool)
+        for name, arr in (("joints", q), ("positions", p), ("rotations", rot)):
+            if not np.all(np.isfinite(arr)):
+                bad = int(np.argwhere(~np.isfinite(arr.reshape(M, -1)))[0, 0])
+                raise InputError(f"{self.source}: row {bad + 1}: {name} not finite")
+        sp = np.broadcast_to(np.asarray(1e-4 if self.sigma_p is None else self.sigma_p, dtype=float), (M,)).copy()
+        sr = np.broadcast_to(np.asarray(1e-3 if self.sigma_r is None else self.sigma_r, dtype=float), (M,)).copy()
+        if np.any(~(sp > 0)) or np.any(~(sr > 0)):
+            raise InputError(f"{self.source}: sigmas must be positive and finite")
+        rows = np.arange(1, M + 1) if self.rows is None else np.asarray(self.rows)
+        for k, v in (("q", q), ("position", p), ("rotation", rot), ("has_rotation", has),
+                     ("sigma_p", sp), ("sigma_r", sr), ("rows", rows)):
+            v = np.array(v)
+            v.setflags(write=False)
+            object.__setattr__(self, k, v)
+
+    def __len__(self):
+        return self.q.shape[0]
+
+    @property
+    def n_rotation(self) -> int:
+        return int(self.has_rotation.sum())
+
+    def subset(self, index) -> "Measurements":
+        """The measurements at ``index`` (indices or a boolean mask)."""
+        index = np.asarray(index)
+        if index.dtype == bool:
+            index = np.flatnonzero(index)
+        return Measurements(self.q[index], self.position[index], self.rotation[index],
+                            self.has_rotation[index], self.sigma_p[index], self.sigma_r[index],
+                            self.rows[index], self.source, self.joint_names, dict(self.meta))
+
+    def with_sigmas(self, sigma_p=None, sigma_r=None) -> "Measurements":
+        return Measurements(self.q, self.position, self.rotation, self.has_rotation,
+                            self.sigma_p if sigma_p is None else sigma_p,
+                            self.sigma_r if sigma_r is None else sigma_r,
+                            self.rows, self.source, self.joint_names, dict(self.meta))
+
+
+_UNIT_RE = re.compile(r"^(?P<name>.*?)\s*[\(\[](?P<unit>[^\)\]]*)[\)\]]\s*$")
+
+
+def _split_unit(header):
+    """``"X (mm)" -> ("x", "mm")``; ``"q1" -> ("q1", None)``."""
+    h = header.strip()
+    m = _UNIT_RE.match(h)
+    if m:
+        unit = m.group("unit").strip().lower()
+        unit = {"°": "deg", "degree": "deg", "degrees": "deg", "radian": "rad"}.get(unit, unit)
+        return m.group("name").strip(), unit
+    return h, None
+
+
+def _is_comment(row) -> bool:
+    """A ``# ...`` line (a comment, skipped like a blank line), or a blank line."""
+    return not row or not any(c.strip() for c in row) or row[0].lstrip().startswith("#")
+
+
+def _read_table(path, text, fast=True):
+    """The header cells, the header's file line, the data rows ``(line, cells)``, their file
+    lines (array, shape (M,)) and None of a CSV text, rectangular; where ``fast`` and every
+    cell is a plain finite number, ``(header, line, None, lines, numbers (M, width))`` from
+    numpy's reader instead (:func:`_numeric_body`). Lines starting with ``#`` (comments) and blank lines are skipped,
+    before the header and between rows; so is Excel's ``sep=,`` first line. Where the first
+    row is numbers, the comment line just before it names the columns if it has as many
+    cells (``numpy.savetxt(..., header="q1,...", delimiter=",")`` writes ``# q1,...``)."""
+    reader = csv.reader(io.StringIO(text, newline=None))  # \n, \r\n and \r line ends
+    comment = None
+    try:
+        header = next(reader)
+        if header and len(header) <= 2 and header[0].strip().lower().startswith("sep="):
+            header = next(reader)  # Excel's "sep=," hint line
+        while _is_comment(header):
+            comment = (reader.line_num, header) if header else comment
+            header = next(reader)
+    except StopIteration:
+        what = "only comment lines, no header row" if comment else "empty"
+        raise InputError(f"{path}: the file is {what}") from None
+    except csv.Error as exc:
+        raise InputError(f"{path}: line {reader.line_num}: not valid CSV ({exc})") from None
+    hl = reader.line_num
+    if len(header) == 1:
+        for sep, what in ((";", "semicolons"), ("\t", "tabs"), ("|", "bars")):
+            if sep in header[0]:
+                raise InputError(f"{path}: line {hl}: one column only; the file looks separated by {what}, "
+                                 "kinecal reads comma-separated files")
+    body = []
+    if all(_looks_numeric(h) for h in header):
+        named = [comment[1][0].lstrip()[1:].strip()] + comment[1][1:] if comment else []
+        if len(named) == len(header) > 1 and not any(_looks_numeric(c) for c in named):
+            # numpy.savetxt's header, "# q1,q2,...": the last comment names the columns (as
+            # numpy.genfromtxt(names=True) reads it), the first row of numbers is data
+            body.append((hl, header))
+            header, hl = named, comment[0]
+        elif comment and len(comment[1]) > 1:
+            cut = ",".join(comment[1]).strip()
+            raise InputError(f"{path}: line {hl}: no header row (the first row is numbers); line "
+                             f"{comment[0]} {cut[:40] + ('...' if len(cut) > 40 else '')!r} is a "
+                             f"comment of {len(comment[1])} cells, the row has {len(header)}")
+        else:
+            raise InputError(f"{path}: line {hl}: no header row (the first row is numbers); "
+                             "the first row must name the columns (q1 ... qn, x, y, z)")
+    width = len(header)
+    if fast and not body:
+        numeric = _numeric_body(text, reader.line_num, width)
+        if numeric is not None:
+            return (header, hl, *numeric)
+    line = reader.line_num
+    try:
+        for row in reader:
+            line = reader.line_num
+            if _is_comment(row):
+                continue
+            if len(row) != width:
+                raise InputError(f"{path}: line {line}: {len(row)} cells, the header has {width}")
+            body.append((line, row))
+    except csv.Error as exc:
+        raise InputError(f"{path}: line {line + 1}: not valid CSV ({exc})") from None
+    if not body:
+        raise InputError(f"{path}: no data rows after the header")
+    return header, hl, body, np.array([ln for ln, _ in body]), None
+
+
+def _numeric_body(text, header_lines, width):
+    """The rows after the header as numbers, when every cell of every row is a finite number
+    that ``float`` reads alike, in numpy's compiled reader: ``(body, lines, numbers (M, width))``
+    with ``body`` None; else ``None``, and the row-by-row reader finds what is wrong.
+
+    Only plain files take this path (no quotes, no ``_`` that ``float`` would read as a digit
+    separator, no row of blanks or commas): numpy's reader then parses each cell as ``float``
+    does, and the result equals the row-by-row reader's.
+    """
+    rest = text.replace("\r\n", "\n").replace("\r", "\n").split("\n")[header_lines:]
+    joined = "\n".join(rest)
+    if '"' in joined or "_" in joined:
+        return None
+    # a row of blanks or commas alone (skipped by the row-by-row reader) fails numpy's reader
+    # or is skipped by it: either way the shape below tells, and the row-by-row reader runs
+    lines = [i for i, row in enumerate(rest, start=header_lines + 1) if row]
+    rows = [row for row in rest if row]
+    if not rows:
+        return None
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            numbers = np.loadtxt(rows, delimiter=",", comments=None, dtype=float, ndmin=2)
+    except ValueError:
+        return None
+    if numbers.shape != (len(rows), width) or not np.all(np.isfinite(numbers)):
+        return None
+    return None, np.array(lines), numbers
+
+
+def _looks_numeric(cell):
+    try:
+        float(cell)
+    except ValueError:
+        return False
+    return True
+
+
+_QUANTITIES = ("x", "y", "z", "rx", "ry", "rz", "sigma_p", "sigma_r")  # the non-joint columns
+
+
+class _Table:
+    """A validated CSV table: header names and units, column lookup, columns as numbers."""
+
+    def __init__(self, path, text, robot, columns, length_unit, joint_unit):
+        if length_unit not in LENGTH_UNITS:
+            raise InputError(f"unknown length unit {length_unit!r} (m, mm or cm)")
+        if joint_unit not in ("rad", "deg"):
+            raise InputError(f"unknown joint unit {joint_unit!r} (rad or deg)")
+        self.path, self.robot = path, robot
+        self.length_unit, self.joint_unit = length_unit, joint_unit
+        self.rotation_unit = "rad"  # rotation-vector columns without a unit in their header
+        # body: the rows' cells, or None where every cell was a number (numbers (M, width))
+        self._text = read_text(path) if text is None else text
+        self.header, self.header_line, self.body, self.lines, self.numbers = _read_table(
+            path, self._text)
+        self.names, self.units = map(list, zip(*(_split_unit(h) for h in self.header)))
+        self.columns = dict(columns or {})
+        # where a joint's own column is absent: q1..qn stand for a URDF robot's named joints,
+        # and the UR pendant's joint names (Base, Shoulder, ...) for a 6-joint robot's
+        self.aliases = {}
+        lowered = {nm.lower() for nm in self.names}
+        for j, jn in enumerate(robot.joint_names):
+            if jn.lower() not in lowered:
+                self.aliases[jn] = [f"q{j + 1}"] if jn != f"q{j + 1}" else []
+        if robot.n_joints == 6:
+            for urname, j in UR_PENDANT_JOINTS.items():
+                self.aliases.get(robot.joint_names[j - 1], []).append(urname)
+
+    def col(self, key, required=True):
+        """The index of the column giving ``key``; InputError when missing or given twice."""
+        names, target = self.names, str(self.columns.get(key, key))
+        hits = [i for i, nm in enumerate(names) if nm.lower() == target.lower()]
+        if len(hits) > 1 and sum(names[i] == target for i in hits) == 1 and target in self.columns.values():
+            hits = [i for i in hits if names[i] == target]  # an explicit mapping is exact
+        for alias in self.aliases.get(key, []) if not hits else []:
+            hits = hits or [i for i, nm in enumerate(names) if nm.lower() == alias]
+        if len(hits) > 1:
+            raise InputError(f"{self.path}: line {self.header_line}: columns {', '.join(str(i + 1) for i in hits)} "
+                             f"({', '.join(repr(self.header[i].strip()) for i in hits)}) all give {target!r}")
+        if hits:
+            return hits[0]
+        if required:
+            raise InputError(f"{self.path}: line {self.header_line}: missing column {target!r}{_suggest(target, names)}")
+        return None
+
+    def joint_cols(self):
+        """The robot's joint columns, with a message naming both joint sets on a mismatch."""
+        robot, names, n = self.robot, self.names, self.robot.n_joints
+        present = [nm for nm in names if re.fullmatch(r"q\d+", nm)]
+        jcols = []
+        for jn in robot.joint_names:
+            try:
+                jcols.append(self.col(jn))
+            except InputError:
+                if present and jn not in names and jn not in self.columns and not _suggest(jn, names):
+                    known = {k.lower() for k in robot.joint_names} | set(_QUANTITIES)
+                    others = [nm for nm in names if nm and nm.lower() not in known
+                              and not re.fullmatch(r"q\d+", nm)]
+                    raise InputError(f"{self.path}: line {self.header_line}: the robot {robot.name!r} has {n} joints "
+                                     f"({', '.join(robot.joint_names)}) but the file has joint columns "
+                                     f"{', '.join(present)}"
+                                     + (f"; other columns: {', '.join(others[:6])}" if others else "")) from None
+                raise
+        extra_q = [nm for nm in present if int(nm[1:]) > n]
+        if extra_q and all(re.fullmatch(r"q\d+", jn) for jn in robot.joint_names):
+            raise InputError(f"{self.path}: line {self.header_line}: the robot {robot.name!r} has {n} joints but the "
+                             f"file has joint columns up to {extra_q[-1]}")
+        return jcols
+
+    def scale(self, i, kind):
+        """SI factor of column ``i`` holding a ``length``, ``joint`` or ``rotation`` value."""
+        unit = self.units[i]
+        where = f"{self.path}: line {self.header_line}: column {self.header[i]!r}"
+        if kind == "length":
+            unit = unit or self.length_unit
+            if unit not in LENGTH_UNITS:
+                raise InputError(f"{where}: unknown length unit {unit!r}")
+            return LENGTH_UNITS[unit]
+        unit = unit or (self.joint_unit if kind == "joint" else self.rotation_unit)
+        if unit not in ANGLE_UNITS:
+            raise InputError(f"{where}: unknown angle unit {unit!r}")
+        return ANGLE_UNITS[unit]
+
+    def values(self, c, kind, mask=None):
+        """Column ``c`` as SI numbers, shape (M,) (or the rows of ``mask``); a magnitude no
+        robot has (``magnitude_limit``) is an InputError."""
+        scale = self.scale(c, kind)
+        limit = magnitude_limit(self.robot, kind)
+        if self.numbers is not None:  # every cell a finite number already
+            v = self.numbers[:, c] if mask is None else self.numbers[mask, c]
+            if not np.any(np.abs(v) > limit / scale):
+                return v * scale
+            # a magnitude no robot has: the row-by-row cells give the message in the file's words
+            self.body, self.numbers = _read_table(self.path, self._text, fast=False)[2], None
+        cells = [row[c] for _, row in self.body]
+        ln = self.lines
+        if mask is not None:
+            cells = [cell for cell, m in zip(cells, mask) if m]
+            ln = self.lines[mask]
+        unit = f"{limit:.3g} m" if kind == "length" else f"{limit:.3g} rad"
+        return column_numbers(cells, self.path, self.header[c].strip(), ln, limit / scale, unit) * scale
+
+    def filled(self, cols):
+        """Shape (M, len(cols)): True where the row's cell in the column is not blank."""
+        if self.numbers is not None:
+            return np.ones((len(self.lines), len(cols)), dtype=bool)
+        return np.array([[bool(row[c].strip()) for c in cols] for _, row in self.body]).reshape(-1, len(cols))
+
+    def joints(self, jcols):
+        """The joint columns as an array, shape (M, n), SI."""
+        kinds = ["joint" if t is JointType.REVOLUTE else "length" for t in self.robot.joint_types]
+        return np.column_stack([self.values(c, k) for c, k in zip(jcols, kinds)])
+
+
+def read_joint_table(path, robot, *, joint_unit="rad", length_unit="m", text=None, columns=None):
+    """Joint values from a CSV file with the robot's joint columns (other columns ignored),
+    validated as :func:`read_measurements` validates them; ``joint_unit`` for revolute and
+    ``length_unit`` for prismatic joints without a unit in their header.
+
+    Returns
+    -------
+    q : array, shape (M, n), SI units
+    lines : array, shape (M,), the file line of each row
+    """
+    t = _Table(path, text, robot, columns, length_unit, joint_unit)
+    jcols = t.joint_cols()
+    _check_distinct(t, jcols)
+    return t.joints(jcols), t.lines
+
+
+def _check_distinct(t, used):
+    used = [c for c in used if c is not None]
+    if len(set(used)) != len(used):
+        dup = next(c for c in used if used.count(c) > 1)
+        raise InputError(f"{t.path}: line {t.header_line}: column {t.header[dup].strip()!r} is mapped to two quantities")
+
+
+def read_measurements(path, robot, *, length_unit="m", joint_unit="rad", columns=None,
+                      text=None) -> Measurements:
+    """Measurements from a CSV file (INTERFACE.md), validated.
+
+    Parameters
+    ----------
+    path : path-like, the file (named in every message)
+    robot : Robot, whose ``joint_names`` are the joint columns
+    length_unit : "m" | "mm" | "cm", for lengths without a unit in their header
+    joint_unit : "rad" | "deg", for revolute joints without a unit in their header
+    columns : mapping, optional, canonical name (``x``, ``q1``, a joint name) -> file column
+    text : str, optional, the file's content (read from ``path`` when None)
+
+    A header cell may carry its unit, ``"X (mm)"`` or ``"Base (°)"``; the Universal Robots
+    pendant's joint names (Base, Shoulder, Elbow, Wrist 1-3) map to the joints 1-6.
+
+    Bad input is an InputError naming the file, the line and the column (see
+    docs/reliability.md); doubtful values (outside the joint limits, units that look
+    wrong) give a :class:`~kinecal.formats._validate.KinecalWarning`, also listed in
+    ``meta["warnings"]``.
+    """
+    t = _Table(path, text, robot, columns, length_unit, joint_unit)
+    jcols = t.joint_cols()
+    pcols = [t.col(k) for k in ("x", "y", "z")]
+    rcols = [t.col(k, required=False) for k in ("rx", "ry", "rz")]
+    if any(c is not None for c in rcols) and not all(c is not None for c in rcols):
+        missing = [k for k, c in zip(("rx", "ry", "rz"), rcols) if c is None]
+        raise InputError(f"{path}: line {t.header_line}: orientation needs rx, ry and rz; missing {', '.join(missing)}")
+    has_rot_cols = rcols[0] is not None
+    sp_col = t.col("sigma_p", required=False)
+    sr_col = t.col("sigma_r", required=False)
+    _check_distinct(t, jcols + pcols + rcols + [sp_col, sr_col])
+    lines = t.lines
+    Q = t.joints(jcols)
+    P = np.column_stack([t.values(c, "length") for c in pcols])
+    M = len(lines)
+    rot = has = None
+    if has_rot_cols:
+        filled = t.filled(rcols)
+        partial = np.flatnonzero(filled.any(axis=1) & ~filled.all(axis=1))
+        if len(partial):
+            raise InputError(f"{path}: line {lines[partial[0]]}: rx, ry and rz must be given together "
+                             "(all three, or none for a position-only row)")
+        has = filled.all(axis=1)
+        Rv = np.zeros((M, 3))
+        if has.any():
+            Rv[has] = np.column_stack([t.values(c, "rotation", has) for c in rcols])
+        rot = matrix_from_rotvec(Rv)
+    sig = {}
+    for key, c, kind in (("sigma_p", sp_col, "length"), ("sigma_r", sr_col, "rotation")):
+        if c is not None:
+            v = t.values(c, kind)
+            bad = np.flatnonzero(~(v > 0))
+            if len(bad):
+                raise InputError(f"{path}: line {lines[bad[0]]}: column {t.header[c].strip()!r}: "
+                                 f"{key} must be positive")
+            sig[key] = v
+    meta = {"length_unit": length_unit, "joint_unit": joint_unit, "warnings": []}
+    for w in measurement_warnings(path, robot, Q, P, lines, length_unit=length_unit, joint_unit=joint_unit,
+                                  rotvec=Rv if has_rot_cols else None):
+        warn(w, meta["warnings"])
+    return Measurements(Q, P, rot, has, sig.get("sigma_p"), sig.get("sigma_r"), lines - 1, str(path),
+                        tuple(robot.joint_names), meta)
+
+
+def write_measurements(path, data: Measurements, joint_names=None, extra=None) -> None:
+    """Write measurements as CSV in SI units (``q..., x, y, z[, rx, ry, rz]``), atomically."""
+    names = list(joint_names or data.joint_names or [f"q{i + 1}" for i in range(data.q.shape[1])])
+    cols = names + ["x", "y", "z"]
+    blocks = [data.q, data.position]
+    if data.n_rotation:
+        cols += ["rx", "ry", "rz"]
+        blocks.append(rotvec_from_matrix(data.rotation))
+    for k, v in (extra or {}).items():
+        cols.append(k)
+        blocks.append(np.asarray(v, dtype=float).reshape(len(data), -1))
+    table = np.hstack(blocks)
+    buf = io.StringIO()
+    buf.write(",".join(cols) + "\n")
+    for r in table:
+        buf.write(",".join(repr(float(v)) for v in r) + "\n")
+    write_atomic(path, buf.getvalue())

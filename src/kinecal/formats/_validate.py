@@ -1,0 +1,299 @@
+"""Checks of what kinecal reads, in one place, and the warnings they give.
+
+Errors are :class:`InputError` (exit status 2) with one line naming the file, the line,
+column or key, and what is wrong. Doubtful but possible input (joint values outside the
+limits, units that look wrong, data that cannot identify every parameter) gives a
+:class:`KinecalWarning`: issued with :func:`warnings.warn` for library users, recorded as a
+string in ``Measurements.meta["warnings"]`` (or ``CalibrationResult.warnings``), and
+printed by the command line as one ``warning: ...`` line each (``kinecal.cli._session.cli_session``).
+"""
+
+from __future__ import annotations
+
+import math
+import re
+import unicodedata
+
+import numpy as np
+
+from .._errors import ComputationError, InputError
+from ..model._kinematics import forward_kinematics
+from ..model._model import JointType, Motion
+from ._messages import MESSAGE_LIMIT, KinecalWarning, check_readable, one_line, text_from_bytes, warn
+
+MAX_POSITION_M = 20.0        # a measured point further than this from the origin: mm read as m?
+MAX_REVOLUTE_RAD = 3.0 * math.pi   # 2 pi * 1.5: a revolute joint value beyond it: degrees?
+MAX_PRISMATIC_M = 20.0       # a prismatic joint value beyond it: mm read as m?
+MAX_ROTVEC_RAD = 2.0 * math.pi     # a rotation vector longer than a full turn: degrees?
+SMALL_TURN = 2.1 * math.pi   # --joint-unit deg and every revolute value within +-this many degrees
+                             # (a turn, in radians' numbers) while the joints move: radians?
+WIDE_FACTOR = 4.0            # ... and the limits allow this many times more
+MAX_LINK_M = 20.0            # a DH length beyond it in a robot file: mm?
+LIMIT_TOL = 1e-9             # joint values this far outside a limit are still inside
+CONSTANT_JOINT = 1e-9        # a joint whose readings span less than this never moved
+BAD_FIT_FRACTION = 0.05      # a fit whose median error exceeds this fraction of the robot's size failed
+SIZE_FACTOR = 2.0            # ... and so did one that scaled the robot's size by this factor
+MIN_SIZE = 0.1               # m: the size of a robot smaller than this, for these two checks
+WORSE_FRACTION = 0.05        # a fit whose rms and median errors both exceed the nominal model's by
+                             # this fraction plus the noise (sqrt(3) sigma) made the data worse: failed
+# A value of a measurement or joint file beyond these is refused (exit 2), not warned of: no
+# robot or instrument has it, and its squares overflow (1e308 hung an SVD): lengths beyond
+# MAX_MAGNITUDE times the robot's size (at least 1 m), angles beyond MAX_MAGNITUDE rad
+MAX_MAGNITUDE = 1e6
+
+# -- numbers in a CSV --------------------------------------------------------------------------
+_NUMBER = re.compile(r"[+-]?([0-9]+\.?[0-9]*|\.[0-9]+)([eE][+-]?[0-9]+)?")
+_NONFINITE = re.compile(r"[+-]?(nan|inf|infinity)", re.IGNORECASE)
+
+
+def number_problem(text) -> str | None:
+    """What is wrong with ``text`` as one finite decimal number, or None when nothing is.
+
+    A number is ASCII: ``float()``'s extras are refused (underscores ``1_000``, full-width or
+    other non-ASCII digits ``１２３``, which it reads as numbers), and so are NaN and infinity.
+    """
+    s = str(text).strip()
+    if not s:
+        return "is empty"
+    if _NUMBER.fullmatch(s):
+        return None if math.isfinite(float(s)) else f"{s} is out of range"
+    if _NONFINITE.fullmatch(s):
+        return f"{s} is not finite" + (" (not a number)" if s.lstrip("+-").lower() == "nan" else "")
+    odd = next((c for c in s if not c.isascii()), None)
+    if odd is not None and unicodedata.category(odd)[0] in "NPSZ":  # a digit, sign, point, space
+        name = unicodedata.name(odd, "a non-ASCII character")
+        return f"{s!r} is not a number: U+{ord(odd):04X} {name} is not an ASCII character"
+    return f"{s!r} is not a number"
+
+
+def column_numbers(cells, path, column, lines, limit=math.inf, unit="") -> np.ndarray:
+    """A CSV column's cells as finite floats of at most ``limit`` in magnitude
+    (:func:`number_problem` names a bad cell).
+
+    Parameters
+    ----------
+    cells : sequence of str, length M
+    path, column : named in the message
+    lines : sequence of int, length M, the file line of each cell
+    limit : float, the largest magnitude accepted, in the file's numbers
+    unit : str, what the limit is in SI (named in the message)
+
+    Returns
+    -------
+    array, shape (M,)
+    """
+    try:
+        values = np.array([float(c) for c in cells])
+        ok = bool(np.all(np.isfinite(values))) and not any("_" in c or not c.isascii() for c in cells)
+    except ValueError:
+        ok = False
+    if not ok:
+        for cell, line in zip(cells, lines):
+            problem = number_problem(cell)
+            if problem is not None:
+                raise InputError(f"{path}: line {line}: column {column!r}: {problem}")
+        values = np.array([float(c) for c in cells])  # non-ASCII white space around good numbers
+    big = np.flatnonzero(np.abs(values) > limit)
+    if len(big):
+        i = big[0]
+        raise InputError(f"{path}: line {lines[i]}: column {column!r}: {cells[i].strip()} is out of "
+                         f"range (beyond {unit}, which no robot or instrument reaches"
+                         + (f"; {len(big)} rows in all)" if len(big) > 1 else ")"))
+    return values
+
+
+# -- measurements ------------------------------------------------------------------------------
+def joint_warnings(path, robot, q, lines, *, joint_unit="rad"):
+    """Warnings on joint values (SI, shape (M, n), file lines ``lines``): outside the limits,
+    or so large that the unit looks wrong (degrees read as radians)."""
+    out = []
+    lines = np.asarray(lines)
+    lim = robot.limits
+    for j, name in enumerate(robot.joint_names):
+        rev = robot.joint_types[j] is JointType.REVOLUTE
+        unit = "rad" if rev else "m"
+        qj = q[:, j]
+        big = MAX_REVOLUTE_RAD if rev else MAX_PRISMATIC_M
+        k = int(np.argmax(np.abs(qj)))
+        unit_wrong = abs(qj[k]) > big
+        if unit_wrong:
+            hint = ("degrees read as radians? use --joint-unit deg" if rev and joint_unit == "rad"
+                    else "millimetres read as metres? use --length-unit mm" if not rev else "wrong unit?")
+            out.append(f"{path}: line {lines[k]}: joint {name} = {qj[k]:.6g} {unit}: {hint}")
+        lo, hi = lim[j]
+        outside = np.flatnonzero((qj < lo - LIMIT_TOL) | (qj > hi + LIMIT_TOL))
+        if len(outside) and not unit_wrong:  # a wrong unit says it already
+            i = outside[0]
+            out.append(f"{path}: line {lines[i]}: joint {name} = {qj[i]:.6g} {unit} is outside its "
+                       f"limits [{lo:.6g}, {hi:.6g}]" + (f" ({len(outside)} rows in all)" if len(outside) > 1 else ""))
+    if joint_unit == "deg":
+        out += _radians_as_degrees(path, robot, q, lines)
+    return out
+
+
+def _radians_as_degrees(path, robot, q, lines):
+    """The warning where joints read in degrees look like radians: every revolute value of
+    the file within +-SMALL_TURN (a turn, in radians' numbers) while the joints move and
+    their limits allow WIDE_FACTOR times more."""
+    rev = [j for j, t in enumerate(robot.joint_types) if t is JointType.REVOLUTE]
+    if len(q) < 3 or not rev:
+        return []
+    deg = np.degrees(q[:, rev])  # the file's numbers
+    reach = float(np.abs(deg).max())
+    width = np.asarray(robot.limits[rev, 1] - robot.limits[rev, 0], dtype=float)
+    if reach > SMALL_TURN or np.ptp(deg, axis=0).max() < 0.5 or not (
+            np.degrees(width).max() > WIDE_FACTOR * 2.0 * reach):
+        return []
+    i, k = np.unravel_index(int(np.argmax(np.abs(deg))), deg.shape)
+    return [f"{path}: every revolute joint value lies within +-{reach:.3g} deg (largest: line {lines[i]}, "
+            f"joint {robot.joint_names[rev[k]]} = {deg[i, k]:.6g} deg) though the limits span up to "
+            f"{np.degrees(width).max():.4g} deg: radians read as degrees? drop --joint-unit deg"]
+
+
+def measurement_warnings(path, robot, q, position, lines, *, length_unit="m", joint_unit="rad",
+                         rotvec=None):
+    """Warnings on values that are possible but doubtful.
+
+    Parameters
+    ----------
+    q : array, shape (M, n), joint values (SI)
+    position : array, shape (M, 3), measured points (m)
+    lines : array, shape (M,), the file line of each row
+    rotvec : array, shape (M, 3), optional, the measured rotation vectors (rad; zero where none)
+
+    Returns
+    -------
+    list of str
+    """
+    out = joint_warnings(path, robot, q, lines, joint_unit=joint_unit)
+    lines = np.asarray(lines)
+    norm = np.linalg.norm(position, axis=1)
+    k = int(np.argmax(norm))
+    if norm[k] > MAX_POSITION_M:
+        hint = "millimetres read as metres? use --length-unit mm" if length_unit == "m" else "wrong unit?"
+        out.append(f"{path}: line {lines[k]}: a measured point {norm[k]:.6g} m from the origin: {hint}")
+    if rotvec is not None and len(rotvec):
+        angle = np.linalg.norm(rotvec, axis=1)
+        long = np.flatnonzero(angle > MAX_ROTVEC_RAD)
+        if len(long):
+            k = long[np.argmax(angle[long])]
+            out.append(f"{path}: line {lines[k]}: rotation vector (rx, ry, rz) of {angle[k]:.6g} rad, more "
+                       "than a full turn" + (f" ({len(long)} rows in all)" if len(long) > 1 else "")
+                       + ": degrees read as radians? rx, ry, rz are radians unless the header says "
+                       "'rx (deg)'")
+    reach = robot_reach(robot)
+    moving = len(q) >= 3 and np.ptp(q, axis=0).max() > 0.1
+    if reach > 0.1 and moving and np.ptp(position, axis=0).max() < 1e-2 * reach:
+        spread = np.ptp(position, axis=0).max()
+        out.append(f"{path}: the measured points all lie within {spread * 1e3:.3g} mm of each other, "
+                   f"{spread / reach:.2%} of the robot's size ({reach:.3g} m): metres read as "
+                   "millimetres, or a robot file in millimetres?")
+    return out
+
+
+def magnitude_limit(robot, kind) -> float:
+    """The largest magnitude (SI) of a ``"length"`` (m) or an angle (rad) that a file of
+    ``robot``'s measurements may hold: MAX_MAGNITUDE times the robot's size (at least 1 m),
+    or MAX_MAGNITUDE rad."""
+    return MAX_MAGNITUDE * max(robot_reach(robot), 1.0) if kind == "length" else MAX_MAGNITUDE
+
+
+def robot_reach(robot) -> float:
+    """Sum of the absolute constant translations of the joint chain (m): a size scale."""
+    return float(sum(abs(e.value) for e in robot.elements
+                     if e.motion is Motion.TRANSLATION and not e.name.startswith(("base.", "tool."))))
+
+
+def robot_warnings(robot, source) -> list:
+    """Warnings on a robot file's values: limits and angles that look like degrees, lengths
+    like millimetres."""
+    out = []
+    for j, name in enumerate(robot.joint_names):
+        lo, hi = robot.limits[j]
+        rev = robot.joint_types[j] is JointType.REVOLUTE
+        if np.isfinite(lo) and np.isfinite(hi) and max(abs(lo), abs(hi)) > (MAX_REVOLUTE_RAD if rev else MAX_PRISMATIC_M):
+            hint = "degrees? robot files are in radians" if rev else "millimetres? robot files are in metres"
+            out.append(f"{source}: joints[{j + 1}].limits: [{lo:.6g}, {hi:.6g}]: {hint}")
+    for e in robot.elements:
+        if e.motion is Motion.TRANSLATION and abs(e.value) > MAX_LINK_M:
+            out.append(f"{source}: {e.name} = {e.value:.6g} m: millimetres? robot files are in metres")
+        elif e.motion is Motion.ROTATION and abs(e.value) > MAX_REVOLUTE_RAD:
+            out.append(f"{source}: {e.name} = {e.value:.6g} rad: degrees? robot files are in radians")
+    return out
+
+
+def check_finite_errors(robot, data, errors) -> None:
+    """ComputationError unless the position errors (m, shape (M,)) of ``robot`` at ``data``
+    are finite: a model whose numbers overflow gives no figure to print (not ``inf``)."""
+    bad = np.flatnonzero(~np.isfinite(errors))
+    if len(bad):
+        raise ComputationError(f"{data.source}: the model {robot.name!r} gives no finite position at "
+                               f"{_plural(len(bad), 'row')} (first: file line {int(data.rows[bad[0]]) + 1}): "
+                               "its numbers overflow; check the robot file's values and units")
+
+
+def check_improvement(data, before, after, angle_before, angle_after, used=None, method="lm") -> None:
+    """ComputationError when a fit makes the data worse than the nominal model did.
+
+    On the fitted rows ``used`` (all when None), for the positions and, where measured, for
+    the orientations, each separately: the fit failed when both its rms and its median row
+    error exceed the nominal model's by more than ``WORSE_FRACTION`` of them plus the noise
+    level (sqrt(3) times the median sigma per axis, the rms error noise alone gives a row).
+    Both statistics, so that a robust loss that leaves a few outliers worse while it fits
+    the rest is not a failure; the noise, so that a good nominal model refitted to noisy
+    data is not one either.
+
+    Parameters
+    ----------
+    data : Measurements
+    before, after : arrays, shape (M,), position error per row (m) of the nominal and fitted model
+    angle_before, angle_after : arrays, shape (M,), orientation error (rad), NaN where not measured
+    used : array of int, optional, the rows the fit used
+    """
+    used = np.arange(len(data)) if used is None else np.asarray(used)
+    rot = used[data.has_rotation[used]]
+    figures, worse = [], False
+    for what, b, a, sigma, unit, f in (
+            ("position", before[used], after[used], data.sigma_p[used], "mm", 1e3),
+            ("orientation", angle_before[rot], angle_after[rot], data.sigma_r[rot], "deg", 180.0 / math.pi)):
+        if not len(b):
+            continue
+        rms_b, rms_a = np.sqrt(np.mean(b ** 2)), np.sqrt(np.mean(a ** 2))
+        med_b, med_a = np.median(b), np.median(a)
+        noise = math.sqrt(3.0) * float(np.median(sigma))
+        bad = (rms_a > rms_b * (1 + WORSE_FRACTION) + noise and med_a > med_b * (1 + WORSE_FRACTION) + noise)
+        worse = worse or bad
+        figures.append(f"{what} rms {rms_b * f:.4g} -> {rms_a * f:.4g} {unit}")
+    if worse:
+        hint = ("the unit of rx, ry, rz (radians unless the header says 'rx (deg)'), "
+                if data.n_rotation else "")
+        raise ComputationError(f"{data.source}: {method} made the data worse than the nominal model "
+                               f"({len(used)} fitted rows: {', '.join(figures)}): a failed calibration; "
+                               f"check {hint}the robot, its tool and the units; nothing was written")
+
+
+def check_fit(robot, data, method, nfev, nominal=None) -> None:
+    """ComputationError when a converged fit is no calibration: it still misses the median
+    row by more than ``BAD_FIT_FRACTION`` of the robot's size (a local minimum or the wrong
+    robot), or it scaled the robot's size (the sum of its link lengths) by more than
+    ``SIZE_FACTOR`` either way (data in other units, or of another robot)."""
+    after = robot_reach(robot)
+    before = robot_reach(nominal) if nominal is not None else after
+    size = max(before, MIN_SIZE)
+    if after > size * SIZE_FACTOR or (before > MIN_SIZE and after < before / SIZE_FACTOR):
+        raise ComputationError(f"{data.source}: {method} fitted a robot of size {after:.4g} m to a "
+                               f"robot file of size {before:.4g} m (the sum of its link lengths): the "
+                               "data are in other units (--length-unit, --joint-unit) or of another "
+                               "robot; nothing was written")
+    e = np.linalg.norm(forward_kinematics(robot, data.q)[:, :3, 3] - data.position, axis=1)
+    med = float(np.median(e))  # the typical row: a few gross outliers do not count here
+    if med > BAD_FIT_FRACTION * size:
+        raise ComputationError(f"{data.source}: {method} converged after {nfev} evaluations to a model "
+                               f"that misses the typical row by {med * 1e3:.4g} mm (median), "
+                               f"{med / size:.0%} of the robot's size ({size:.3g} m): a local minimum "
+                               "or the wrong robot; check the robot file (signs, units, the tip link) "
+                               "and the units of the data; nothing was written")
+
+
+def _plural(k, word):
+    return f"{k} {word}{'' if k == 1 else 's'}"

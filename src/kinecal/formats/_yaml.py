@@ -1,0 +1,10 @@
+"""The YAML dumper of kinecal's files: floats as ``repr`` (round trip), inf as ``.inf``,
+flat lists in flow style."""
+
+import math
+
+import yaml
+
+
+class _Dumper(yaml.SafeDumper):
+    pass

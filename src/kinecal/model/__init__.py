@@ -1,0 +1,9 @@
+"""The chain model and its kinematics: robots, elements, frames, kernels, built-in arms."""
+
+from .._lazy import lazy_exports
+
+__getattr__, __dir__, __all__ = lazy_exports(__name__, {
+    '._model': ('Convention', 'Element', 'JointType', 'Motion', 'Robot', 'dh_robot', 'dh_rows'),
+    '._kinematics': ('forward_kinematics', 'identification_jacobian', 'joint_frames'),
+    '._robots': ('BUILTIN',),
+})

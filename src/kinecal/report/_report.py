@@ -1,0 +1,472 @@
+"""The calibration report: one self-contained HTML file, pictures embedded.
+
+Built from plain results (a :class:`CalibrationResult`, the fit and held-out
+:class:`Measurements`, a provenance mapping). The pictures are PNG images in ``data:`` URIs,
+drawn by :mod:`kinecal.report._plot`; where matplotlib is missing or a picture fails, the report
+is still written with every numeric table and a note saying which pictures are missing.
+No external resource is referenced: the file reads offline in any browser.
+
+Units in the report: lengths in mm, angles in degrees (SI inside).
+"""
+
+from __future__ import annotations
+
+import base64
+import datetime as _dt
+import hashlib
+import html
+import os
+import platform
+from pathlib import Path
+
+import numpy as np
+
+from .._errors import InputError
+from ..calibration._identify import row_errors
+from ..formats._io import sha256_file, write_atomic
+from ..model._kinematics import forward_kinematics
+from ..model._model import Convention, dh_rows
+from ..model._transforms import rotvec_from_matrix
+from ..formats._validate import warn
+from ..calibration._trust import cv_text, predicted_text, sigma_line, verdict
+from . import _plot
+from ._numbers import HIGH_CORRELATION, axis_residuals, correlated_pairs, error_stats, pose_errors
+from .. import __version__
+
+MM = 1e3
+DEG = np.degrees(1.0)
+NEAR_SINGULAR = 0.999     # also named among the warnings
+
+
+# -- numbers -----------------------------------------------------------------------------------
+def model_hash(robot) -> str:
+    """SHA-256 of a model's parameter table (``name=value`` lines, SI, full precision)."""
+    text = "".join(f"{n}={float(v)!r}\n" for n, v in zip(robot.param_names, robot.params))
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+# -- formatting --------------------------------------------------------------------------------
+def _num(v, digits=4) -> str:
+    """A number for a table: fixed point, or scientific where small; '-' for NaN or None."""
+    if v is None or (isinstance(v, float) and not np.isfinite(v)):
+        return "&ndash;"
+    v = float(v)
+    if v == 0.0:
+        return "0"
+    if abs(v) >= 10 ** -(digits - 2) or abs(v) >= 1e5:
+        return f"{v:.{digits}f}"
+    return f"{v:.{digits - 1}e}"
+
+
+def _e(s) -> str:
+    return html.escape(str(s), quote=True)
+
+
+def _table(headers, rows, cls="") -> str:
+    """An HTML table; cells are already-escaped HTML strings; a row may be ``(cells, row_cls)``."""
+    out = [f'<table class="{cls}">' if cls else "<table>", "<thead><tr>"]
+    out += [f"<th>{h}</th>" for h in headers]
+    out.append("</tr></thead><tbody>")
+    for row in rows:
+        cells, rc = row if isinstance(row, tuple) else (row, "")
+        out.append(f'<tr class="{rc}">' if rc else "<tr>")
+        out += [f"<td>{c}</td>" for c in cells]
+        out.append("</tr>")
+    out.append("</tbody></table>")
+    return "".join(out)
+
+
+def _unit(robot, name):
+    return "deg" if robot.is_angle[robot.index(name)] else "mm"
+
+
+def _scale(robot, name):
+    return DEG if robot.is_angle[robot.index(name)] else MM
+
+
+# -- sections ----------------------------------------------------------------------------------
+def _verdict_section(result, cv):
+    level, reasons = verdict(result, cv)
+    cls = {"trust": "ok", "check": "warn", "do not use": "bad"}[level]
+    return (f'<section id="verdict" class="{cls}"><p><strong>Verdict: {_e(level)}</strong> '
+            f'({_e("; ".join(reasons))})</p></section>')
+
+
+def _summary_section(result, errs, holdout, data=None, cv=None):
+    groups = [("fit", errs["fit_before"], errs["fit_after"], errs["fit_before_ang"], errs["fit_after_ang"])]
+    if holdout is not None:
+        groups.append(("held out", errs["held_before"], errs["held_after"], errs["held_before_ang"],
+                       errs["held_after_ang"]))
+
+    def row(label, before, after, scale):
+        b, a = error_stats(before), error_stats(after)
+        red = 100.0 * (1.0 - a["mean"] / b["mean"]) if b["mean"] > 0 else np.nan
+        return [label, str(b["n"]), *(_num(b[k] * scale) for k in ("mean", "rms", "max")),
+                *(_num(a[k] * scale) for k in ("mean", "rms", "max")), _num(red, 2) + " %"]
+
+    rows = []
+    for label, eb, ea, ab, aa in groups:
+        rows.append(row(f"{label} poses, position (mm)", eb, ea, MM))
+        if np.any(np.isfinite(aa)):
+            rows.append(row(f"{label} poses, orientation (deg)", ab, aa, DEG))
+    table = _table(["", "poses", "before mean", "before rms", "before max", "after mean", "after rms",
+                    "after max", "mean reduced by"], rows, "numbers summary")
+    robot = result.robot
+    facts = [
+        ("robot", f"{_e(robot.name)} ({_e(robot.convention.value)}, {robot.n_joints} joints, "
+                  f"{len(robot.param_names)} parameters)"),
+        ("identified", f"{len(result.identified)} parameters (rank {result.rank}); "
+                       f"{len(robot.param_names) - len(result.identified)} held"),
+        ("condition number", _num(result.condition_number, 2) + " (column-scaled Jacobian)"),
+        ("method", f"{_e(result.method)}, loss {_e(result.loss)}, {int(result.nfev)} evaluations, "
+                   f"{'converged' if result.success else 'not converged'}: {_e(result.message)}"),
+        ("a-posteriori sigma", _e(sigma_line(result, data))),
+        ("outliers", str(len(result.outliers))),
+    ]
+    if cv is not None:
+        facts.append(("cross-validation", _e(cv_text(cv)).replace("\n", "<br>")))
+    facts.append(("predicted uncertainty", _e(predicted_text(result.predicted_workspace()))
+                  + " of the calibrated model's position, from the covariance"))
+    for note in result.notes:
+        facts.append(("note", _e(note)))
+    if result.registration:
+        facts.append(("start", _e(result.registration)))
+    if result.used_rows is not None:
+        facts.append(("rows used", f"{len(result.used_rows)} of {len(result.errors_after)} "
+                                   "(outliers dropped and refitted)"))
+    dl = "".join(f"<dt>{k}</dt><dd>{v}</dd>" for k, v in facts)
+    return (f'<section id="summary"><h2>Summary</h2>{table}'
+            f'<p class="note">Position error: the distance from the measured point to the model\'s '
+            f'point, per pose. Before: the nominal model; after: the calibrated model.</p>'
+            f'<dl class="facts">{dl}</dl></section>')
+
+
+def _parameter_section(result):
+    robot, nominal = result.robot, result.nominal
+    rows = []
+    ci = result.intervals(0.95)
+    for name in robot.param_names:
+        s = _scale(robot, name)
+        ident = name in result.identified
+        se = result.std_errors.get(name) if ident else None
+        h = ci.get(name) if ident else None
+        status = "identified" if ident else "held: " + _e(result.unidentifiable.get(name, "fixed"))
+        if not ident and result.corrections[name] != 0.0:
+            # only the closed-form start moves a held parameter (a base or tool angle re-expressed)
+            status += "; value set by the starting registration" if result.registration else "; value changed"
+        rows.append(([f"<code>{_e(name)}</code>", _unit(robot, name), _num(nominal.param(name) * s),
+                      _num(robot.param(name) * s), _num(result.corrections[name] * s),
+                      _num(se * s if se is not None else None), _num(h * s if h is not None else None),
+                      status], "" if ident else "held"))
+    table = _table(["parameter", "unit", "nominal", "identified", "correction", "std. error", "95% &plusmn;",
+                    "status"],
+                   rows, "numbers params")
+    n_held = len(robot.param_names) - len(result.identified)
+    return (f'<section id="parameters"><h2>Parameters</h2>'
+            f'<p>Every parameter of the chain, base first and tool last: {len(result.identified)} '
+            f'identified, {n_held} held at their nominal values (with the reason). Lengths in mm, '
+            f'angles in degrees; the standard error is from the covariance '
+            f'<code>&sigma;&sup2;(J&#7488;J)&#8314;</code> of the identified set (an M-estimator\'s with a '
+            f'robust loss); the 95 % interval is &plusmn; the Student-t quantile of {result.dof} degrees '
+            f'of freedom times it.</p>{table}</section>')
+
+
+def _dh_section(result):
+    if result.robot.convention is Convention.CHAIN:
+        return ""
+    parts = []
+    for label, robot in (("nominal", result.nominal), ("identified", result.robot)):
+        table = dh_rows(robot)
+        keys = list(table[0])
+        rows = [[str(i), *(_num(row[k] * (DEG if k in ("theta", "alpha", "beta") else MM)) for k in keys)]
+                for i, row in enumerate(table, start=1)]
+        heads = ["joint", *(f"{k} ({'deg' if k in ('theta', 'alpha', 'beta') else 'mm'})" for k in keys)]
+        parts.append(f'<div><h3>{label}</h3>{_table(heads, rows, "numbers")}</div>')
+    conv = result.robot.convention.value
+    formula = ("A<sub>i</sub> = Rz(&theta;<sub>i</sub> + q<sub>i</sub>) Tz(d<sub>i</sub>) Tx(a<sub>i</sub>) "
+               "Rx(&alpha;<sub>i</sub>) Ry(&beta;<sub>i</sub>)" if conv == "standard" else
+               "A<sub>i</sub> = Rx(&alpha;<sub>i</sub>) Tx(a<sub>i</sub>) Rz(&theta;<sub>i</sub> + "
+               "q<sub>i</sub>) Tz(d<sub>i</sub>)")
+    return (f'<section id="dh"><h2>DH tables ({_e(conv)})</h2><p><code>{formula}</code></p>'
+            f'<div class="pair">{"".join(parts)}</div></section>')
+
+
+def _residual_section(result, data, holdout):
+    if data is None:
+        return ('<section id="residuals"><h2>Residuals per axis</h2><p class="note">Not available: '
+                'the report was written without the fit data.</p></section>')
+    sets = [("fit", data)] + ([("held out", holdout)] if holdout is not None else [])
+    res = {label: axis_residuals(result.robot, d) for label, d in sets}
+    rows = []
+    for key, names, s, unit in (("position", ("x", "y", "z"), MM, "mm"),
+                                ("rotation", ("rx", "ry", "rz"), DEG, "deg")):
+        for k, name in enumerate(names):
+            cells = [f"{name} ({unit})"]
+            for label, _ in sets:
+                v = res[label][key][:, k]
+                v = v[np.isfinite(v)]
+                if not len(v):
+                    cells += ["&ndash;"] * 4
+                    continue
+                cells += [_num(v.mean() * s), _num(v.std() * s), _num(np.sqrt(np.mean(v ** 2)) * s),
+                          _num(np.abs(v).max() * s)]
+            if key == "rotation" and all(c == "&ndash;" for c in cells[1:]):
+                continue
+            rows.append(cells)
+    heads = ["axis"] + [f"{label} {stat}" for label, _ in sets for stat in ("mean", "std", "rms", "max |r|")]
+    return (f'<section id="residuals"><h2>Residuals per axis</h2><p>Model minus measured, after '
+            f'calibration, in the measurement frame; orientation as the rotation vector of '
+            f'R<sub>model</sub> R<sub>measured</sub><sup>T</sup>.</p>'
+            f'{_table(heads, rows, "numbers")}</section>')
+
+
+def _identifiability_section(result):
+    s = np.asarray(result.singular_values, dtype=float)
+    sv = ", ".join(_num(v, 4) for v in s) or "&ndash;"
+    parts = [f"<p>Rank {result.rank}; condition number {_num(result.condition_number, 2)}. "
+             f"Singular values of the column-scaled Jacobian of the identified parameters, largest "
+             f"first: {sv}.</p>"]
+    if result.weak_directions:
+        items = "".join("<li>" + " ".join(f"{v:+.2f}&nbsp;<code>{_e(k)}</code>" for k, v in d.items())
+                        + "</li>" for d in result.weak_directions)
+        parts.append(f"<p>Weak directions (right singular vectors of the smallest singular values):</p>"
+                     f"<ul>{items}</ul>")
+    top = correlated_pairs(result, 0.0)[:3]
+    if top:
+        parts.append("<p>Strongest correlations of the estimates: "
+                     + ", ".join(f"<code>{_e(a)}</code> / <code>{_e(b)}</code> {r:+.3f}" for a, b, r in top)
+                     + " (the picture <em>Correlation of the estimates</em> shows them all).</p>")
+    pairs = correlated_pairs(result)[:12]
+    if pairs:
+        rows = [[f"<code>{_e(a)}</code>", f"<code>{_e(b)}</code>", f"{r:+.4f}"] for a, b, r in pairs]
+        parts.append(f"<p>Strongly correlated estimates (|r| &ge; {HIGH_CORRELATION}):</p>"
+                     + _table(["parameter", "parameter", "correlation"], rows, "numbers corr"))
+    return f'<section id="identifiability"><h2>Identifiability</h2>{"".join(parts)}</section>'
+
+
+def _outlier_section(result, data, errs):
+    out = list(result.outliers)
+    if not out:
+        return ('<section id="outliers"><h2>Outliers</h2><p>No row was flagged as an outlier '
+                '(chi-square test of each row\'s weighted residual, by default at its 0.999 quantile).</p></section>')
+    rows = [[str(i), str(int(data.rows[i])) if data is not None else "&ndash;",
+             _num(errs["fit_before"][i] * MM), _num(errs["fit_after"][i] * MM)] for i in out]
+    return (f'<section id="outliers"><h2>Outliers</h2><p>{len(out)} rows flagged (chi-square test of '
+            f'each row\'s weighted residual, by default at its 0.999 quantile). Index: 0-based in the fit data; '
+            f'row: the data row in its file (1-based after the header).</p>'
+            f'{_table(["index", "row", "error before (mm)", "error after (mm)"], rows, "numbers")}</section>')
+
+
+def _warning_section(result, notes):
+    items = [_e(w) for w in result.warnings] + notes
+    for a, b, r in correlated_pairs(result, NEAR_SINGULAR):
+        items.append(f"<code>{_e(a)}</code> and <code>{_e(b)}</code> are almost indistinguishable "
+                     f"in these data (correlation {r:+.4f}): each value on its own means little, "
+                     f"only their combination is determined.")
+    if not items:
+        return ""
+    lis = "".join(f"<li>{w}</li>" for w in items)
+    return f'<section id="warnings" class="warn"><h2>Warnings</h2><ul>{lis}</ul></section>'
+
+
+def _files(provenance):
+    """Provenance files as ``(role, path, sha256)`` rows.
+
+    ``files`` is a list of paths or of mappings (``path``, ``sha256``, ``role``, or ``builtin``
+    for a built-in robot's name), or a mapping role -> path or role -> such a mapping. A
+    missing hash is computed where the file exists.
+    """
+    files = provenance.get("files") or []
+    if isinstance(files, dict):
+        files = [dict(v, role=k) if isinstance(v, dict) else {"role": k, "path": v} for k, v in files.items()]
+    out = []
+    for f in files:
+        f = {"path": f} if isinstance(f, (str, os.PathLike)) else dict(f)
+        if "builtin" in f and "path" not in f:
+            out.append((str(f.get("role", "")), f"{f['builtin']} (built-in)", None))
+            continue
+        path = str(f.get("path", ""))
+        digest = f.get("sha256")
+        if not digest and path and Path(path).is_file():
+            digest = sha256_file(path)
+        out.append((str(f.get("role", "")), path, digest))
+    return out
+
+
+def _provenance_section(result, data, holdout, provenance):
+    prov = dict(provenance or {})
+    files = _files(prov)
+    prov.pop("files", None)
+    if data is not None and not any(p == str(data.source) for _, p, _ in files) and Path(str(data.source)).is_file():
+        files.append(("fit data", str(data.source), sha256_file(data.source)))
+
+    def take(*keys, default=None):
+        found = [prov.pop(k) for k in keys if k in prov]
+        return found[0] if found else default
+
+    now = _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M:%S UTC")
+    facts = [("kinecal version", _e(take("version", "kinecal_version", default=__version__))),
+             ("date", _e(take("date", "created_utc", default=now)))]
+    seed = take("seed")
+    if seed is not None:
+        facts.append(("seed", _e(seed)))
+    cmd = take("command", "command_line")
+    if cmd:
+        facts.append(("command", f"<code>{_e(' '.join(map(str, cmd)) if isinstance(cmd, (list, tuple)) else cmd)}</code>"))
+    software = {"Python": take("python", default=platform.python_version()),
+                "numpy": take("numpy", default=np.__version__)}
+    scipy_version = take("scipy")
+    if scipy_version:
+        software["scipy"] = scipy_version
+    for k, v in prov.items():
+        facts.append((_e(k), _e(v)))
+    for label, robot in (("nominal model", result.nominal), ("calibrated model", result.robot)):
+        src = robot.meta.get("source", "")
+        facts.append((label, f"{_e(robot.name)}{' from ' + _e(src) if src else ''}; parameter hash "
+                             f"<code>{model_hash(robot)[:16]}</code>"))
+    for label, d in (("fit data", data), ("held-out data", holdout)):
+        if d is not None:
+            facts.append((label, f"{len(d)} rows ({int(d.n_rotation)} full-pose) from {_e(d.source)}"))
+    facts.append(("software", ", ".join(f"{k} {_e(v)}" for k, v in software.items())))
+    dl = "".join(f"<dt>{k}</dt><dd>{v}</dd>" for k, v in facts)
+    ftable = (_table(["role", "file", "sha256"],
+                     [[_e(r), f"<code>{_e(p)}</code>", f"<code>{d}</code>" if d else "&ndash;"]
+                      for r, p, d in files], "files") if files else "")
+    return (f'<section id="provenance"><h2>Provenance</h2><dl class="facts">{dl}</dl>{ftable}'
+            f'<p class="note">The parameter hash is the SHA-256 of the model\'s <code>name=value</code> '
+            f'lines (SI units, full precision).</p></section>')
+
+
+# -- pictures ----------------------------------------------------------------------------------
+def _pictures(result, holdout, data):
+    """The report's pictures as ``(title, caption, data URI)`` and notes on those that failed."""
+    specs = [("Position error per pose",
+              "Distance from the measured point to the model's, nominal (orange) and calibrated (blue) "
+              "model; fit poses filled, held-out poses hollow; log scale.",
+              lambda ax: _plot.plot_errors(result, holdout, ax)),
+             ("Error histogram", "The same errors as distributions, log-spaced bins.",
+              lambda ax: _plot.plot_histogram(result, holdout, ax))]
+    if data is not None:
+        specs.append(("Position residuals per axis",
+                      "Calibrated model minus measured point, x, y and z of the measurement frame.",
+                      lambda ax: _plot.plot_residuals(result, data, holdout, ax)))
+        if data.n_rotation:
+            specs.append(("Orientation residuals per axis",
+                          "Rotation vector of R_model R_measured^T, per axis, degrees.",
+                          lambda ax: _plot.plot_residuals(result, data, holdout, ax, orientation=True)))
+    specs.append(("Singular values", "Column-scaled identification Jacobian of the identified "
+                  "parameters; a value far below the others is a direction the poses hardly see.",
+                  lambda ax: _plot.plot_singular_values(result, ax)))
+    if len(result.identified) >= 2:
+        top = correlated_pairs(result, 0.0)[:3]
+        specs.append(("Correlation of the estimates",
+                      "Correlation of the identified parameters' estimates, -1 (blue) to +1 (red); "
+                      "strongest pairs: " + ", ".join(f"{a} / {b} ({r:+.3f})" for a, b, r in top)
+                      + ". Near +-1, only the pair's combination is determined.",
+                      lambda ax: _plot.plot_correlation(result, ax)))
+    pics, failed = [], []
+    for title, caption, draw in specs:
+        try:
+            png = _plot.png_bytes(draw(_plot.new_axes(pyplot=False)))
+        except ImportError as exc:
+            warn(f"the report has no pictures: matplotlib is not installed ({type(exc).__name__}: {exc}); "
+                 "pip install 'kinecal[plot]' adds it; the numbers in the report are complete")
+            return [], [f"The pictures could not be drawn ({_e(type(exc).__name__)}: {_e(exc)}); "
+                        "install matplotlib (<code>pip install 'kinecal[plot]'</code>). "
+                        "The numeric results below are complete."]
+        except Exception as exc:  # a picture that fails leaves the numbers and the other pictures
+            failed.append(f"The picture &ldquo;{_e(title)}&rdquo; could not be drawn "
+                          f"({_e(type(exc).__name__)}: {_e(exc)}); the numeric results are complete.")
+            continue
+        pics.append((title, caption, "data:image/png;base64," + base64.b64encode(png).decode("ascii")))
+    return pics, failed
+
+
+def _picture_section(pics, notes):
+    if not pics:
+        body = "".join(f'<p class="note warn">{n}</p>' for n in notes)
+        return f'<section id="pictures"><h2>Pictures</h2>{body}</section>'
+    figs = "".join(f'<figure><img src="{uri}" alt="{_e(t)}" width="560" height="340">'
+                   f"<figcaption>{_e(c)}</figcaption></figure>" for t, c, uri in pics)
+    return f'<section id="pictures"><h2>Pictures</h2><div class="grid">{figs}</div></section>'
+
+
+CSS = """
+body{font-family:system-ui,-apple-system,"Segoe UI",Roboto,"DejaVu Sans",sans-serif;color:#1d2330;
+margin:0;background:#f4f5f7;font-size:14px;line-height:1.4}
+main{max-width:1160px;margin:0 auto;padding:18px 20px 40px;background:#fff}
+h1{font-size:22px;margin:4px 0 2px}h2{font-size:17px;margin:26px 0 8px;border-bottom:1px solid #dde;
+padding-bottom:3px}h3{font-size:14px;margin:8px 0 4px}
+.sub{color:#5a6272;margin:0 0 10px}.note{color:#5a6272;font-size:13px}
+table{border-collapse:collapse;margin:6px 0;font-size:13px}
+th,td{padding:3px 8px;border-bottom:1px solid #e4e6ea;text-align:left;vertical-align:top}
+th{background:#eef1f5;font-weight:600}
+table.numbers td{font-variant-numeric:tabular-nums}
+table.numbers td:not(:first-child){text-align:right}
+table.params td:last-child{text-align:left;color:#333}
+table.corr td:nth-child(2){text-align:left}
+tr.held td{color:#7a808c}
+dl.facts{display:grid;grid-template-columns:max-content 1fr;gap:2px 14px;margin:8px 0}
+dl.facts dt{color:#5a6272}dl.facts dd{margin:0}
+.grid{display:grid;grid-template-columns:repeat(2,560px);gap:10px 20px;justify-content:center}
+figure{margin:0}figure img{display:block;max-width:100%;height:auto;border:1px solid #e4e6ea}
+figcaption{font-size:12px;color:#5a6272;text-align:center;margin-top:2px}
+.pair{display:flex;gap:30px;flex-wrap:wrap}
+.warn{background:#fff6e5;border-left:4px solid #e0a020;padding:2px 12px}
+.warn h2{border:none;margin-top:8px}
+#verdict{padding:4px 12px;margin:10px 0;border-left:4px solid}#verdict.ok{background:#eaf6ec;border-color:#2e8b3e}
+#verdict.warn{border-color:#e0a020}#verdict.bad{background:#fdecec;border-color:#c0392b}
+code{font-family:ui-monospace,"DejaVu Sans Mono",monospace;font-size:12px}
+table.files code{word-break:break-all}
+@media (max-width:1180px){.grid{grid-template-columns:1fr}}
+@media print{body{background:#fff}main{max-width:none}}
+"""
+
+
+def render_report(result, *, holdout=None, data=None, provenance=None, cv=None) -> str:
+    """The report's HTML text (see :func:`write_report`)."""
+    robot = result.robot
+    n = len(result.errors_after)
+    if data is not None and len(data) != n:
+        raise InputError(f"report: the fit data {data.source} have {len(data)} rows, the calibration {n}")
+    for label, d in (("fit data", data), ("held-out data", holdout)):
+        if d is not None and d.q.shape[1] != robot.n_joints:
+            raise InputError(f"report: the {label} {d.source} have {d.q.shape[1]} joint columns, "
+                             f"the robot {robot.name!r} has {robot.n_joints}")
+    errs = pose_errors(result, holdout)
+    pics, notes = _pictures(result, holdout, data)
+    held = f", {len(holdout)} held-out poses" if holdout is not None else ""
+    body = [f"<h1>Calibration report: {_e(robot.name)}</h1>",
+            f'<p class="sub">{n} fit poses{held}; {len(result.identified)} of {len(robot.param_names)} '
+            f'parameters identified. Lengths in mm, angles in degrees.</p>',
+            _verdict_section(result, cv), _warning_section(result, notes),
+            _summary_section(result, errs, holdout, data, cv),
+            _picture_section(pics, notes), _parameter_section(result), _dh_section(result),
+            _residual_section(result, data, holdout), _identifiability_section(result),
+            _outlier_section(result, data, errs), _provenance_section(result, data, holdout, provenance)]
+    return ("<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">"
+            "<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">"
+            f"<title>kinecal report: {_e(robot.name)}</title><style>{CSS}</style></head>"
+            f"<body><main>{''.join(body)}</main></body></html>\n")
+
+
+def write_report(path, result, *, holdout=None, data=None, provenance=None, cv=None) -> None:
+    """Write the calibration report: one self-contained HTML file, written atomically.
+
+    Parameters
+    ----------
+    path : path-like, the HTML file (its folder must exist)
+    result : CalibrationResult
+    holdout : Measurements, optional, rows not used for fitting (errors before and after)
+    data : Measurements, optional, the fit data (per-axis residuals, outliers' data rows)
+    provenance : mapping, optional: ``files`` (a list of paths or of ``{path, sha256, role}``,
+        or a mapping role -> path), ``seed``, ``version``, ``command`` (str or list),
+        ``date``; other keys are shown as they are
+    cv : dict, optional, a :func:`kinecal.cross_validate` of the fit (its figures in the summary
+        and the verdict)
+
+    The whole text is built before anything is written, so a failure leaves no file and an
+    earlier report as it was.
+    """
+    text = render_report(result, holdout=holdout, data=data, provenance=provenance, cv=cv)
+    write_atomic(path, text)

@@ -1,0 +1,177 @@
+"""The package's structure (docs/architecture.md), checked from the source with ``ast``.
+
+Layers, lowest first; a module may import from its own layer and the layers below, never above.
+The import graph between modules (every import, at module level or inside a function) has no
+cycle, and imports inside library functions stay few: each is a dependency hidden from the
+reader, so outside the command line (which imports lazily for start-up time) at most
+``MAX_INNER`` remain, each with a comment on its line saying why. Not counted: imports of
+``LAZY_THIRD_PARTY``, the optional (matplotlib, the ``plot`` extra) or slow-to-import (scipy's
+``optimize``, ``special``, ``stats``, docs/performance.md) packages, which load only where used.
+"""
+
+import ast
+import pathlib
+
+import kinecal
+
+PACKAGE = pathlib.Path(kinecal.__file__).parent
+LAYERS = ["base", "model", "formats", "calibration", "plan", "compensation", "report", "cli"]
+MAX_INNER = 10
+LAZY_THIRD_PARTY = {"matplotlib", "scipy"}
+
+
+def module_name(path):
+    rel = path.relative_to(PACKAGE.parent).with_suffix("")
+    parts = list(rel.parts)
+    if parts[-1] == "__init__":
+        parts.pop()
+    return ".".join(parts)
+
+
+def layer_of(module):
+    """The layer of ``kinecal.x...``: its subpackage, or ``base`` for the top package's modules."""
+    parts = module.split(".")
+    if len(parts) >= 2 and parts[1] in LAYERS:
+        return parts[1]
+    return "base"
+
+
+def resolve(module, node, is_package):
+    """The ``kinecal`` modules an import node names (``from . import _x`` names ``pkg._x``)."""
+    if isinstance(node, ast.Import):
+        return [a.name for a in node.names if a.name.split(".")[0] == "kinecal"]
+    if node.level == 0:
+        base = node.module or ""
+        if base.split(".")[0] != "kinecal":
+            return []
+    else:
+        here = module.split(".") if is_package else module.split(".")[:-1]
+        here = here[:len(here) - (node.level - 1)]
+        base = ".".join(here + ([node.module] if node.module else []))
+    names = [f"{base}.{a.name}" for a in node.names]
+    known = [n for n in names if n in MODULES]
+    return known if known else [base]
+
+
+def collect():
+    """``{module: [(imported module, inside a function?, line, source line)]}``."""
+    out = {}
+    for path in sorted(PACKAGE.rglob("*.py")):
+        module = module_name(path)
+        source = path.read_text(encoding="utf-8")
+        lines = source.splitlines()
+        tree = ast.parse(source)
+        inner = set()
+        for fn in ast.walk(tree):
+            if isinstance(fn, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                inner |= {id(n) for n in ast.walk(fn) if isinstance(n, (ast.Import, ast.ImportFrom))}
+        edges = []
+        for node in ast.walk(tree):
+            if isinstance(node, (ast.Import, ast.ImportFrom)):
+                for target in resolve(module, node, path.name == "__init__.py"):
+                    edges.append((target, id(node) in inner, node.lineno, lines[node.lineno - 1]))
+                if id(node) in inner and not resolve(module, node, path.name == "__init__.py"):
+                    top = (node.module if isinstance(node, ast.ImportFrom) else node.names[0].name).split(".")[0]
+                    if top not in LAZY_THIRD_PARTY:
+                        OTHER_INNER.append((module, node.lineno, lines[node.lineno - 1]))
+        out[module] = edges
+    return out
+
+
+MODULES = {module_name(p) for p in PACKAGE.rglob("*.py")}
+OTHER_INNER = []  # imports inside functions of modules outside kinecal, filled by collect()
+GRAPH = collect()
+
+
+def owner(target):
+    """The module an import really loads: ``kinecal.model`` stands for the package's ``__init__``."""
+    return target if target in MODULES else target.rsplit(".", 1)[0]
+
+
+def test_the_layers_are_the_subpackages():
+    found = {p.name for p in PACKAGE.iterdir() if (p / "__init__.py").exists()}
+    assert found == set(LAYERS) - {"base"}, found
+
+
+def test_every_subpackage_has_an_explicit_all_that_resolves():
+    import importlib
+    for layer in LAYERS[1:]:
+        pkg = importlib.import_module(f"kinecal.{layer}")
+        assert pkg.__all__, layer
+        for name in pkg.__all__:
+            assert getattr(pkg, name) is not None, f"kinecal.{layer}.{name}"
+
+
+def test_the_public_names_all_resolve():
+    for name in kinecal.__all__:
+        assert getattr(kinecal, name) is not None, name
+
+
+def test_no_lower_layer_imports_a_higher_one():
+    bad = []
+    for module, edges in GRAPH.items():
+        if module == "kinecal":  # the top package re-exports every layer, lazily
+            continue
+        for target, _, line, text in edges:
+            if LAYERS.index(layer_of(owner(target))) > LAYERS.index(layer_of(module)):
+                bad.append(f"{module}:{line} ({layer_of(module)}) imports {target}: {text.strip()}")
+    assert not bad, "\n".join(bad)
+
+
+def find_cycle(graph):
+    """One cycle of ``graph`` as a list of nodes, or None."""
+    state, stack = {}, []
+
+    def visit(node):
+        state[node] = 1
+        stack.append(node)
+        for nxt in sorted(graph.get(node, ())):
+            if state.get(nxt) == 1:
+                return stack[stack.index(nxt):] + [nxt]
+            if nxt not in state:
+                found = visit(nxt)
+                if found:
+                    return found
+        stack.pop()
+        state[node] = 2
+        return None
+
+    for node in sorted(graph):
+        if node not in state:
+            found = visit(node)
+            if found:
+                return found
+    return None
+
+
+def test_find_cycle_finds_one():
+    assert find_cycle({"a": {"b"}, "b": {"c"}, "c": {"a"}}) == ["a", "b", "c", "a"]
+    assert find_cycle({"a": {"b"}, "b": {"c"}, "c": set()}) is None
+
+
+def test_no_import_cycle_between_modules():
+    graph = {}
+    for module, edges in GRAPH.items():
+        if module == "kinecal" or module.count(".") == 1 and module.split(".")[1] in LAYERS:
+            continue  # package __init__ files re-export lazily, by name, what lies below them
+        graph[module] = {owner(t) for t, *_ in edges if owner(t) != module}
+    graph = {m: {t for t in ts if t in graph} for m, ts in graph.items()}
+    cycle = find_cycle(graph)
+    assert cycle is None, " -> ".join(cycle)
+
+
+def inner_imports():
+    return ([(module, line, text) for module, edges in GRAPH.items() if layer_of(module) != "cli"
+             for target, inside, line, text in edges if inside]
+            + [(module, line, text) for module, line, text in OTHER_INNER if layer_of(module) != "cli"])
+
+
+def test_few_imports_inside_library_functions_and_each_says_why():
+    places = sorted({(m, line, text.strip()) for m, line, text in inner_imports()})
+    listing = "\n".join(f"{m}:{line}: {text}" for m, line, text in places)
+    assert len(places) <= MAX_INNER, f"{len(places)} imports inside library functions:\n{listing}"
+    assert all("#" in text for _, _, text in places), listing
+
+
+def test_the_count_sees_imports_of_other_packages_too():
+    assert any(m == "kinecal.formats._io" and "hashlib" in text for m, _, text in inner_imports())
