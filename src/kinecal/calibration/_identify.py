@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import time
 import warnings as _warnings
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -348,79 +348,79 @@ def calibrate(robot: Robot, data, *, fix=(), free=None, method="lm", loss="linea
         # 1/WEAK_DIRECTION outside the span of the rest: not a direction that would be named
         # weak; a point a millimetre off the axis, where a joint error moved the fitted one,
         # makes a5 and theta5 only barely separable and their fit worse), and refit from there.
-        fitted = result["robot"]
+        fitted = result.robot
         look = identifiability(fitted, data, candidates, tol=SECOND_LOOK_TOL,
                                J=_column_factor(fitted, data),
-                               first=result["identified"])
-        if set(look.identified) > set(result["identified"]):
-            added = [n for n in look.identified if n not in result["identified"]]
+                               first=result.identified)
+        if set(look.identified) > set(result.identified):
+            added = [n for n in look.identified if n not in result.identified]
             try:
                 again = _solve(nominal, fitted, data, candidates, held_given, method, loss,
                                prior_sigma_length, prior_sigma_angle, max_iterations, outlier_quantile,
                                structure=fitted, admit_tol=SECOND_LOOK_TOL,
-                               first=result["identified"], ident=look)
-                added = [n for n in again["identified"] if n not in result["identified"]]
+                               first=result.identified, ident=look)
+                added = [n for n in again.identified if n not in result.identified]
             except ComputationError:  # the first fit stands
                 again = None
             if again is not None and _significant(result, again, data):
-                again["warnings"] = [w for w in result["warnings"] if not w.startswith("poorly")] + [
-                    w for w in again["warnings"] if w not in result["warnings"]]
-                again["unidentifiable"] = {n: result["unidentifiable"].get(n, why)
-                                           for n, why in again["unidentifiable"].items()}
-                again["notes"] = ["the measured point lies off the last joint axis: identified also "
-                                  + ", ".join(added)]
-                again["structure"], again["first"] = fitted, result["identified"]
-                result = again
+                result = replace(
+                    again,
+                    warnings=[w for w in result.warnings if not w.startswith("poorly")] + [
+                        w for w in again.warnings if w not in result.warnings],
+                    unidentifiable={n: result.unidentifiable.get(n, why)
+                                    for n, why in again.unidentifiable.items()},
+                    notes=("the measured point lies off the last joint axis: identified also "
+                           + ", ".join(added),),
+                    structure=fitted, first=result.identified)
             else:
-                result.setdefault("notes", []).append(
+                result = replace(result, notes=result.notes + (
                     "the measured point lies off the last joint axis, but " + ", ".join(added)
-                    + " would not lower the residuals significantly (F-test, 1%): held")
+                    + " would not lower the residuals significantly (F-test, 1%): held",))
     if drop_outliers:
         # refit without the flagged rows, with the plain least squares that is efficient on
         # the Gaussian rest, until no further row is flagged (three rounds at most)
         dropped = np.array([], dtype=int)
         for _ in range(3):
-            new = np.setdiff1d(result.get("used_rows", rows)[result["outliers"]], dropped)
+            new = np.setdiff1d((rows if result.used_rows is None else result.used_rows)[result.outliers], dropped)
             if not len(new):
                 break
             dropped = np.union1d(dropped, new)
             keep = np.setdiff1d(rows, dropped)
-            structure, notes, first = result.get("structure"), result.get("notes", []), result.get("first", ())
+            structure, notes, first = result.structure, result.notes, result.first
             result = _solve(nominal, start, data.subset(keep), candidates, held_given,
                             "lm" if method == "lm" else method, "linear", prior_sigma_length,
                             prior_sigma_angle, max_iterations, outlier_quantile,
                             structure=structure, admit_tol=SECOND_LOOK_TOL, first=first)
-            result["structure"], result["notes"], result["first"] = structure, notes, first
-            result["used_rows"] = keep
+            result = replace(result, structure=structure, notes=notes, first=first, used_rows=keep)
         if len(dropped):
-            result["outliers"] = dropped
-    calibrated = result["robot"]
+            result = replace(result, outliers=dropped)
+    calibrated = result.robot
     ea, aa = row_errors(calibrated, data)
-    check_improvement(data, eb, ea, ab, aa, result.get("used_rows"), method)  # worse is no calibration
+    check_improvement(data, eb, ea, ab, aa, result.used_rows, method)  # worse is no calibration
     x_all = calibrated.params
     corrections = dict(zip(names, x_all - nominal.params))
-    fixed = tuple(n for n in names if n not in result["identified"])
-    unid = dict(result["unidentifiable"])
+    fixed = tuple(n for n in names if n not in result.identified)
+    unid = dict(result.unidentifiable)
     for n in names:
-        if n not in result["identified"] and n not in unid:
+        if n not in result.identified and n not in unid:
             unid.setdefault(n, "held by the user" if n in held_given else "not a candidate")
-    warns = list(result["warnings"])
-    if len(result["outliers"]):
-        warns.append(f"{len(result['outliers'])} rows look like outliers (0-based: "
-                     f"{', '.join(map(str, result['outliers'][:10]))}{'...' if len(result['outliers']) > 10 else ''})"
+    warns = list(result.warnings)
+    if len(result.outliers):
+        warns.append(f"{len(result.outliers)} rows look like outliers (0-based: "
+                     f"{', '.join(map(str, result.outliers[:10]))}{'...' if len(result.outliers) > 10 else ''})"
                      + ("" if drop_outliers or loss != "linear" else "; consider --loss huber or --drop-outliers"))
     return CalibrationResult(
-        x=result["x"], cost=result["cost"], status=result["status"], message=result["message"],
-        success=result["success"], nfev=result["nfev"], njev=result["njev"], robot=calibrated,
-        nominal=nominal, identified=tuple(result["identified"]), fixed=fixed, unidentifiable=unid,
-        corrections=corrections, std_errors=result["std_errors"], covariance=result["covariance"],
-        correlation=result["correlation"], rank=result["rank"], condition_number=result["cond"],
-        singular_values=result["singular_values"], sigma=result["sigma"], errors_before=eb,
+        x=result.x, cost=result.cost, status=result.status, message=result.message,
+        success=result.success, nfev=result.nfev, njev=result.njev, robot=calibrated,
+        nominal=nominal, identified=tuple(result.identified), fixed=fixed, unidentifiable=unid,
+        corrections=corrections, std_errors=result.std_errors, covariance=result.covariance,
+        correlation=result.correlation, rank=result.rank, condition_number=result.cond,
+        singular_values=result.singular_values, sigma=result.sigma, errors_before=eb,
         errors_after=ea, angle_errors_before=ab, angle_errors_after=aa,
-        outliers=tuple(int(i) for i in result["outliers"]), method=method, loss=loss,
-        warnings=tuple(warns), weak_directions=result["weak"], registration=registration,
-        notes=tuple(result.get("notes", ())),
-        elapsed_s=time.perf_counter() - t0, used_rows=result.get("used_rows"), dof=result["dof"],
+        outliers=tuple(int(i) for i in result.outliers), method=method, loss=loss,
+        warnings=tuple(warns), weak_directions=result.weak, registration=registration,
+        notes=tuple(result.notes),
+        elapsed_s=time.perf_counter() - t0, used_rows=result.used_rows, dof=result.dof,
         held_joints={int(j): float(data.q[0, j]) for j in np.flatnonzero(np.ptp(data.q, axis=0) < CONSTANT_JOINT)})
 
 
@@ -443,8 +443,8 @@ def _significant(small, big, data, level=0.01):
     """Nested-model F-test: does the larger identified set lower the residuals significantly?"""
     from scipy.stats import f as f_dist
     m = 3 * len(data) + 3 * data.n_rotation
-    p1, p2 = len(small["identified"]), len(big["identified"])
-    rss1, rss2 = 2.0 * small["cost"], 2.0 * big["cost"]
+    p1, p2 = len(small.identified), len(big.identified)
+    rss1, rss2 = 2.0 * small.cost, 2.0 * big.cost
     if p2 <= p1 or m <= p2:
         return False
     if rss2 <= 0.0:
@@ -481,6 +481,38 @@ def _column_equivalent(J):
     if J.shape[0] <= 4 * J.shape[1]:  # few rows: the factorisation would not pay
         return J
     return np.linalg.qr(J, mode="r")
+
+
+@dataclass(frozen=True, eq=False)
+class _Fit:
+    """One least-squares identification (:func:`_solve`), before :func:`calibrate` makes a
+    :class:`CalibrationResult` of it; a refit (second look, outliers dropped) is a new one."""
+
+    x: np.ndarray                   # the identified parameters' values (SI)
+    cost: float                     # half the sum of squared weighted residuals
+    status: int
+    message: str
+    success: bool
+    nfev: int
+    njev: int
+    robot: Robot                    # the calibrated model
+    identified: tuple
+    unidentifiable: dict            # name -> why it is held
+    std_errors: dict                # name -> standard error
+    covariance: np.ndarray
+    correlation: np.ndarray
+    rank: int
+    cond: float
+    singular_values: np.ndarray
+    sigma: float
+    outliers: np.ndarray            # rows (into the rows fitted) flagged as outliers
+    warnings: list
+    weak: list                      # weak directions of the identifiability
+    dof: int
+    notes: tuple = ()
+    structure: Robot | None = None  # the model the identifiable set was judged at, when not nominal
+    first: tuple = ()               # names admitted first there
+    used_rows: np.ndarray | None = None  # the rows fitted, when outliers were dropped
 
 
 def _solve(nominal, start, data, candidates, held_given, method, loss, s_len, s_ang, max_iter,
@@ -696,10 +728,10 @@ def _solve(nominal, start, data, candidates, held_given, method, loss, s_len, s_
         warns.append(f"poorly conditioned (condition number {ident.condition_number:.3g}): weak directions {dirs}")
 
     cost = 0.5 * float(np.sum(r ** 2))
-    return {"x": xs, "cost": cost, "status": status, "message": message, "success": success,
-            "nfev": nfev, "njev": njev, "robot": calibrated, "identified": ident.identified,
-            "unidentifiable": {n: (f"{lost[n]} ({why})" if n in lost else why)
-                           for n, why in ident.unidentifiable.items()}, "std_errors": dict(zip(ident.identified, se)),
-            "covariance": cov, "correlation": corr, "rank": ident.rank, "cond": ident.condition_number,
-            "singular_values": ident.singular_values, "sigma": sigma, "outliers": outliers,
-            "warnings": warns, "weak": ident.weak_directions, "dof": dof}
+    return _Fit(x=xs, cost=cost, status=status, message=message, success=success,
+                nfev=nfev, njev=njev, robot=calibrated, identified=ident.identified,
+                unidentifiable={n: (f"{lost[n]} ({why})" if n in lost else why)
+                                for n, why in ident.unidentifiable.items()},
+                std_errors=dict(zip(ident.identified, se)), covariance=cov, correlation=corr,
+                rank=ident.rank, cond=ident.condition_number, singular_values=ident.singular_values,
+                sigma=sigma, outliers=outliers, warnings=warns, weak=ident.weak_directions, dof=dof)
