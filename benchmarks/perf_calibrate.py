@@ -46,8 +46,8 @@ import numpy as np
 
 import _bench as B
 import kinecal
-from kinecal.calibration._errormodels import candidate_parameters
-from kinecal.formats._urdf import load_urdf
+from kinecal.calibration import candidate_parameters
+from kinecal.formats import load_urdf
 
 SEED = 20261217
 NOISE = 2e-4

@@ -30,7 +30,7 @@ import numpy as np
 import _bench as B
 import kinecal
 from kinecal.model import _kernels
-from kinecal.formats._urdf import load_urdf, write_urdf
+from kinecal.formats import load_urdf, write_urdf
 
 SEED = 20261214
 

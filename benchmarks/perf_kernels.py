@@ -88,7 +88,7 @@ def both(f, **kw):
 def talos():
     sys.path.insert(0, str(Path(__file__).resolve().parent))
     import real_data
-    from kinecal.calibration._errormodels import candidate_parameters
+    from kinecal.calibration import candidate_parameters
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         name, robot, train, _ = real_data.data_sets()[1]

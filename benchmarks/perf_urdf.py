@@ -25,7 +25,7 @@ import numpy as np
 import _bench as B
 import kinecal
 from kinecal.cli._cmd_core import robot_table
-from kinecal.model._model import dh_robot
+from kinecal.model import dh_robot
 from kinecal.formats._urdf import urdf_text
 
 SEED = 20261217

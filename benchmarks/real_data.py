@@ -36,9 +36,9 @@ from pathlib import Path
 import numpy as np
 
 import kinecal
-from kinecal.calibration._errormodels import candidate_parameters, dh_from_chain
+from kinecal.calibration import candidate_parameters, dh_from_chain
 from kinecal.calibration._identify import ILL_CONDITIONED, SECOND_LOOK_TOL, _column_equivalent, identifiability, register_frames, residuals
-from kinecal.model._kinematics import identification_jacobian
+from kinecal.model import identification_jacobian
 from kinecal.model._model import AXES, Convention, Element, Motion
 from kinecal.model._transforms import matrix_from_rpy
 
@@ -147,7 +147,7 @@ def variants():
     the identifiable set taken at the registered model instead of the nominal one, pruning
     by PRESS, and a Gaussian prior whose width is chosen by leave-one-out on the training
     session. Each is decided on the training session alone; the held-out RMSE is reported."""
-    from kinecal.calibration._errormodels import select_by_press
+    from kinecal.calibration import select_by_press
     robot, train, held = tiago()
     free = candidate_parameters(robot, "full")
     out = []

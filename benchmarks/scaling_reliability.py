@@ -38,7 +38,7 @@ CHILD = r"""
 import json, sys, time, warnings
 t0 = time.perf_counter()
 import numpy as np, kinecal
-from kinecal.formats._data import read_measurements
+from kinecal.formats import read_measurements
 warnings.simplefilter("ignore")
 robot = kinecal.load_robot("ur5")
 warm = kinecal.simulate_measurements(robot, kinecal.random_configurations(robot, 60, 0), 0, noise=2e-5)
@@ -52,7 +52,7 @@ for _ in range(int(sys.argv[3])):  # the least of several runs: the machine's ot
     res = kinecal.calibrate(robot, data)
     times.append(time.perf_counter() - t)
 t3 = t2 + min(times)
-from kinecal.formats._robotfile import save_robot
+from kinecal.formats import save_robot
 save_robot(res.robot, sys.argv[2])
 print(json.dumps({"n": len(data), "import_s": t1 - t0, "read_s": t2 - t1, "calibrate_s": t3 - t2,
                   "rms_mm": res.rms_mm, "rank": res.rank, "nfev": res.nfev}))
@@ -69,7 +69,7 @@ def truth_robot():
 def run_size(n, folder) -> dict:
     """Simulate, write, and calibrate ``n`` poses in a fresh process."""
     import kinecal
-    from kinecal.formats._data import write_measurements
+    from kinecal.formats import write_measurements
     robot, truth = truth_robot()
     q = kinecal.random_configurations(robot, n, SEED + n)
     data = kinecal.simulate_measurements(truth, q, SEED + n + 1, noise=NOISE)

@@ -33,7 +33,7 @@ import numpy as np
 
 import kinecal
 from _bench import MARKER, SHARED, TIAGO_HELDOUT, TIAGO_TIP, TIAGO_TRAIN, TIAGO_URDF
-from kinecal.calibration._errormodels import candidate_parameters
+from kinecal.calibration import candidate_parameters
 from kinecal.calibration._trials import summarise_trials, uncertainty_trial
 from kinecal.calibration._trust import format_verdict, verdict
 from kinecal.formats._ur import pendant_sigmas

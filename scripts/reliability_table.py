@@ -74,7 +74,7 @@ class Case:
 
 def _good_data():
     import kinecal
-    from kinecal.formats._data import write_measurements
+    from kinecal.formats import write_measurements
     robot = kinecal.load_robot("ur5")
     true = kinecal.random_robot(robot, SEED, base_length_sigma=5e-3, base_angle_sigma=5e-3)
     q = kinecal.random_configurations(robot, 40, SEED + 1)
@@ -87,7 +87,7 @@ def _good_data():
 
 def _simulated(robot, q, orientation=False):
     import kinecal
-    from kinecal.formats._data import write_measurements
+    from kinecal.formats import write_measurements
     true = kinecal.random_robot(robot, SEED, base_length_sigma=5e-3, base_angle_sigma=5e-3)
     with tempfile.TemporaryDirectory() as d:
         write_measurements(Path(d) / "s.csv", kinecal.simulate_measurements(
@@ -407,7 +407,7 @@ def _digest(folder, names):
 
 def run_case(case: Case) -> dict:
     """Run one case in a fresh folder; what kinecal answered and what it did to the files."""
-    from kinecal.cli._cli import main
+    from kinecal.cli import main
     with tempfile.TemporaryDirectory() as d:
         folder = Path(d)
         for name, content in case.files.items():
