@@ -19,9 +19,8 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-SHARED = ROOT.parent / "shared" / "data" / "real"
-if not SHARED.exists():  # a clone outside the workspace: the shared data beside it
-    SHARED = Path(os.environ.get("KINECAL_SHARED", "/work/shared")) / "data" / "real"
+# the shared data folder beside the checkout (../shared), or the one KINECAL_SHARED names
+SHARED = Path(os.environ.get("KINECAL_SHARED") or ROOT.parent / "shared") / "data" / "real"
 TIAGO = SHARED / "tiago-mocap"
 TIAGO_URDF = TIAGO / "tiago_48_schunk.urdf"
 TIAGO_TRAIN = TIAGO / "qualisys_2021-11-30_static_postures.csv"
