@@ -10,7 +10,6 @@ own work only.
 from __future__ import annotations
 
 import contextlib
-import math
 import contextvars
 
 _state = contextvars.ContextVar("kinecal_progress", default=None)  # (callback, lo, hi, stage)

@@ -5,8 +5,6 @@ from __future__ import annotations
 import numpy as np
 
 from ._identify import calibrate, row_errors
-from ._prediction import predicted_position_std, predicted_workspace_error, workspace_limits
-from ..model._kinematics import identification_jacobian
 from ..formats._validate import check_finite_errors
 from .._progress import report
 from .._errors import InputError

@@ -17,18 +17,19 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from ._blockwise import compact_problem, data_blocks, gram_update, triangular_update
+from ._blockwise import compact_problem, data_blocks
 from ._chi2 import chi2_isf
 from .._errors import ComputationError, InputError
-from ..model._kinematics import forward_kinematics, identification_jacobian, rebind
+from ..model._kinematics import forward_kinematics, rebind
 from ._lm import levenberg_marquardt
 from ._prediction import predicted_workspace_error
-from ..model._model import Convention, FRAME_PARAMS, Robot
-from ..model._transforms import kabsch, left_jacobian_inverse, rotvec_from_matrix, rpy_from_matrix
+from ..model._model import FRAME_PARAMS, Robot
+from ..model._transforms import kabsch, rpy_from_matrix
 from ..formats._validate import CONSTANT_JOINT, check_finite_errors, check_fit, check_improvement
-from ._identifiability import (DEPENDENCY_TOL, ILL_CONDITIONED, WEAK_DIRECTION, Identifiability, _column_factor,
-                               _gram, _jacobian_blocks, _row_norms, _triangular_factor, excitation_report,
-                               identifiability, preference_order, residual_vector, residuals, row_errors)
+from ._identifiability import (DEPENDENCY_TOL, ILL_CONDITIONED, WEAK_DIRECTION, Identifiability,  # noqa: F401 (re-exported)
+                               preference_order, _column_factor,
+                               _gram, _row_norms, _triangular_factor, excitation_report,
+                               identifiability, residual_vector, residuals, row_errors)
 
 METHODS = ("lm", "gauss-newton")
 LOSSES = ("linear", "huber", "soft_l1")

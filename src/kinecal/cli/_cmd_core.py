@@ -8,7 +8,6 @@ failed run writes nothing.
 
 from __future__ import annotations
 
-import json
 import math
 import sys
 import threading

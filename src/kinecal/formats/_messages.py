@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import os
 import re
-import unicodedata
 import warnings as _warnings
 
 from .._errors import InputError

@@ -12,7 +12,7 @@ import yaml
 from ..model._axes import KEY as AXES_KEY, axis_map, axis_map_from_dict, dict_from_axis_map, with_axis_map
 from .._errors import InputError
 from ._validate import number_problem, robot_warnings, warn
-from ..model._model import (AXES, Convention, Element, JointType, Motion, Robot, _suggest, dh_robot,
+from ..model._model import (Convention, Element, JointType, Motion, Robot, _suggest, dh_robot,
                      dh_rows, frame_elements, FRAME_PARAMS)
 from ._urdf import load_urdf, robot_urdf_text
 from ._yaml import _Dumper

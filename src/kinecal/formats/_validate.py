@@ -17,9 +17,9 @@ import unicodedata
 import numpy as np
 
 from .._errors import ComputationError, InputError
+from ._messages import KinecalWarning, one_line, warn  # noqa: F401 (re-exported: readers import them from here)
 from ..model._kinematics import forward_kinematics
 from ..model._model import JointType, Motion
-from ._messages import MESSAGE_LIMIT, KinecalWarning, check_readable, one_line, text_from_bytes, warn
 
 MAX_POSITION_M = 20.0        # a measured point further than this from the origin: mm read as m?
 MAX_REVOLUTE_RAD = 3.0 * math.pi   # 2 pi * 1.5: a revolute joint value beyond it: degrees?

@@ -1,7 +1,6 @@
 """The YAML dumper of kinecal's files: floats as ``repr`` (round trip), inf as ``.inf``,
 flat lists in flow style."""
 
-import math
 
 import yaml
 

@@ -22,11 +22,8 @@ from pathlib import Path
 import numpy as np
 
 from .._errors import InputError
-from ..calibration._identify import row_errors
 from ..formats._io import sha256_file, write_atomic
-from ..model._kinematics import forward_kinematics
 from ..model._model import Convention, dh_rows
-from ..model._transforms import rotvec_from_matrix
 from ..formats._validate import warn
 from ..calibration._trust import cv_text, predicted_text, sigma_line, verdict
 from . import _plot
