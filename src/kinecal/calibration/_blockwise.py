@@ -22,16 +22,16 @@ TSQR_ROWS = 512      # rows per first-level QR factorisation in triangular_updat
 
 
 class _Rows:
-    """Some rows of a :class:`~kinecal.formats._data.Measurements`, as views, with what the residuals
-    read (``q``, ``position``, ``rotation``, ``has_rotation``, ``sigma_p``, ``sigma_r``):
-    no copy and no validation (the rows were validated as part of the whole)."""
-
-    __slots__ = ("q", "position", "rotation", "has_rotation", "sigma_p", "sigma_r", "source")
+    """Some rows of a :class:`~kinecal.formats._data.Measurements`, as views: every per-row
+    array of it (``q``, ``position``, ``rotation``, ``has_rotation``, ``sigma_p``, ...,
+    whatever the residual blocks read), sliced, and the rest as it is; no copy and no
+    validation (the rows were validated as part of the whole)."""
 
     def __init__(self, data, sl):
-        for k in ("q", "position", "rotation", "has_rotation", "sigma_p", "sigma_r"):
-            setattr(self, k, getattr(data, k)[sl])
-        self.source = data.source
+        M = len(data)
+        for k, v in vars(data).items():
+            per_row = isinstance(v, np.ndarray) and v.ndim and v.shape[0] == M
+            setattr(self, k, v[sl] if per_row else v)
 
     def __len__(self):
         return self.q.shape[0]

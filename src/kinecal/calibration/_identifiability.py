@@ -14,15 +14,17 @@ says why data lose parameters that well-spread poses would identify.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any, Sequence
 
 import numpy as np
 
 from .._errors import InputError
 from ..formats._data import Measurements
 from ..formats._validate import CONSTANT_JOINT, _plural
-from ..model._kinematics import forward_kinematics, identification_jacobian
+from ..model._kinematics import forward_kinematics
 from ..model._model import Convention, Robot
-from ..model._transforms import left_jacobian_inverse, rotvec_from_matrix
+from ._blocks import (Block, block_residuals, blocks_for, n_equations, n_rows, own_start,
+                      parameter_names, row_errors_by_unit, row_sums)
 from ._blockwise import data_blocks, gram_update, triangular_update
 from ._simulate import random_configurations
 
@@ -34,73 +36,59 @@ REFERENCE_SEED = 0           # their seed (recorded, fixed)
 
 
 # -- residuals ---------------------------------------------------------------------------------
-def residuals(robot: Robot, data, *, jacobian=True, columns=None):
+def residuals(robot: Robot, data: Any, *, jacobian: bool = True, columns: Sequence[int] | None = None,
+              blocks: Sequence[Block] | None = None, own: np.ndarray | None = None) -> tuple:
     """Weighted residuals of a model against measurements, and their Jacobian.
 
     Parameters
     ----------
     robot : Robot with E parameters
-    data : Measurements with M rows, K of them full-pose
-    columns : sequence of int, optional: the Jacobian of only these parameters (indices into
-        ``robot.param_names``), as ``J[:, columns]`` but computed alone
+    data : Measurements with M rows
+    columns : sequence of int, optional: the Jacobian of only these unknowns (indices into
+        :func:`~kinecal.calibration._blocks.parameter_names`: the robot's parameters, then
+        the blocks' own), as ``J[:, columns]`` but computed alone
+    blocks : the residual blocks (default: those of the data's kinds of measurement)
+    own : array, the blocks' own unknowns (default: their starting values)
 
     Returns
     -------
-    r : array, shape (3M + 3K,), position block (row-major) then orientation block
-    J : array, shape (3M + 3K, E) (``E = len(columns)`` where given), or None without
-        ``jacobian``
+    r : array, shape (N,), the blocks' weighted residuals one after the other (a point file:
+        3M; with K full-pose rows, the 3K orientation residuals after the 3M positions)
+    J : array, shape (N, E + P) (``len(columns)`` where given), or None without ``jacobian``
     """
-    has = data.has_rotation
-    need_rot = bool(has.any())
-    if jacobian:
-        T, Jfull = identification_jacobian(robot, data.q, orientation=need_rot, columns=columns)
-    else:
-        T = forward_kinematics(robot, data.q)
-        Jfull = None
-    rp = (T[:, :3, 3] - data.position) / data.sigma_p[:, None]
-    parts = [rp.ravel()]
-    jparts = []
-    if jacobian:
-        jparts.append((Jfull[:, :3] / data.sigma_p[:, None, None]).reshape(-1, Jfull.shape[-1]))
-    if need_rot:
-        Rm = T[has, :3, :3]
-        rr = rotvec_from_matrix(Rm @ np.swapaxes(data.rotation[has], 1, 2))
-        parts.append((rr / data.sigma_r[has, None]).ravel())
-        if jacobian:
-            Jr = left_jacobian_inverse(rr) @ Jfull[has, 3:]
-            jparts.append((Jr / data.sigma_r[has, None, None]).reshape(-1, Jfull.shape[-1]))
-    r = np.concatenate(parts)
-    return r, (np.vstack(jparts) if jacobian else None)
+    rs, Js = block_residuals(robot, data, blocks, own, jacobian=jacobian, columns=columns)
+    r = np.concatenate([x.ravel() for x in rs])
+    return r, (np.vstack(Js) if jacobian else None)
 
 
-def residual_vector(robot: Robot, data, *, block=None):
-    """The weighted residuals of :func:`residuals` (same layout, shape (3M + 3K,)), computed
-    ``block`` measurements at a time (default ``_blockwise.BLOCK_POSES``)."""
-    blocks = data_blocks(data, block)
-    if len(blocks) == 1:
-        return residuals(robot, data, jacobian=False)[0]
-    rp = np.empty((len(data), 3))
-    rr = np.empty((data.n_rotation, 3))
-    k = 0
-    for sl, part in blocks:
-        r = residuals(robot, part, jacobian=False)[0]
-        m = len(part)
-        rp[sl] = r[:3 * m].reshape(m, 3)
-        kb = (len(r) - 3 * m) // 3
-        rr[k:k + kb] = r[3 * m:].reshape(kb, 3)
-        k += kb
-    return np.concatenate([rp.ravel(), rr.ravel()])
+def residual_vector(robot: Robot, data: Any, *, block: int | None = None,
+                    blocks: Sequence[Block] | None = None, own: np.ndarray | None = None) -> np.ndarray:
+    """The weighted residuals of :func:`residuals` (same layout), computed ``block``
+    measurements at a time (default ``_blockwise.BLOCK_POSES``)."""
+    chunks = data_blocks(data, block)
+    blocks = blocks_for(data) if blocks is None else blocks
+    if len(chunks) == 1:
+        return residuals(robot, data, jacobian=False, blocks=blocks, own=own)[0]
+    own = own_start(robot, data, blocks) if own is None else own
+    parts: list = [[] for _ in blocks]
+    for _, part in chunks:
+        for k, r in enumerate(block_residuals(robot, part, blocks, own, jacobian=False)[0]):
+            parts[k].append(r.ravel())
+    return np.concatenate([np.concatenate(p) for p in parts])
 
 
-def _jacobian_blocks(robot, data, columns=None, block=None):
-    """``(r_b, J_b)`` of :func:`residuals` for each block of the measurements in turn."""
+def _jacobian_blocks(robot, data, columns=None, block=None, blocks=None, own=None):
+    """``(r_b, J_b)`` of :func:`residuals` for each chunk of the measurements in turn."""
+    blocks = blocks_for(data) if blocks is None else blocks
+    own = own_start(robot, data, blocks) if own is None else own
     for _, part in data_blocks(data, block):
-        yield residuals(robot, part, columns=columns)
+        yield residuals(robot, part, columns=columns, blocks=blocks, own=own)
 
 
-def _triangular_factor(robot, data, columns=None, *, with_residuals=False, extra=None, block=None):
+def _triangular_factor(robot, data, columns=None, *, with_residuals=False, extra=None, block=None,
+                       blocks=None, own=None):
     """The upper-triangular factor ``R`` of the Jacobian (``J``, or ``[J r]`` with
-    ``with_residuals``) of all the measurements, accumulated block by block (see
+    ``with_residuals``) of all the measurements, accumulated chunk by chunk (see
     :mod:`kinecal.calibration._blockwise`), with the rows ``extra`` (shape (k, c)) appended.
 
     Returns
@@ -109,70 +97,77 @@ def _triangular_factor(robot, data, columns=None, *, with_residuals=False, extra
         Gram matrix of the stacked matrix's columns
     """
     R = None
-    for r, J in _jacobian_blocks(robot, data, columns, block):
+    for r, J in _jacobian_blocks(robot, data, columns, block, blocks, own):
         R = triangular_update(R, np.column_stack([J, r]) if with_residuals else J)
     return R if extra is None else triangular_update(R, extra)
 
 
-def _column_factor(robot, data, block=None):
+def _column_factor(robot, data, block=None, blocks=None, own=None):
     """The matrix the identifiability reads: :func:`_column_equivalent` of the whole Jacobian
-    (all parameters), without holding it where the data are large."""
-    rows = 3 * len(data) + 3 * data.n_rotation
-    if rows <= 4 * len(robot.param_names):
-        return residuals(robot, data)[1]
-    return _triangular_factor(robot, data, block=block)
+    (all unknowns), without holding it where the data are large."""
+    blocks = blocks_for(data) if blocks is None else blocks
+    if n_equations(data, blocks) <= 4 * len(parameter_names(robot, blocks)):
+        return residuals(robot, data, blocks=blocks, own=own)[1]
+    return _triangular_factor(robot, data, block=block, blocks=blocks, own=own)
 
 
-def _gram(robot, data, columns, block=None):
-    """``J^T J`` over ``columns`` of the Jacobian (shape (c, c)), accumulated block by block."""
+def _gram(robot, data, columns, block=None, blocks=None, own=None):
+    """``J^T J`` over ``columns`` of the Jacobian (shape (c, c)), accumulated chunk by chunk."""
     H = None
-    for _, J in _jacobian_blocks(robot, data, columns, block):
+    for _, J in _jacobian_blocks(robot, data, columns, block, blocks, own):
         H = gram_update(H, J)
     return H
 
 
-def row_errors(robot: Robot, data):
-    """Unweighted errors per measurement.
+def row_errors(robot: Robot, data: Any, blocks: Sequence[Block] | None = None,
+               own: np.ndarray | None = None) -> tuple:
+    """Unweighted errors per measurement (see
+    :func:`~kinecal.calibration._blocks.row_errors_by_unit`).
 
     Returns
     -------
     pos : array, shape (M,), position error norm (m)
     ang : array, shape (M,), orientation error angle (rad), NaN where not measured
     """
-    pos = np.empty(len(data))
+    blocks = blocks_for(data) if blocks is None else blocks
+    own = own_start(robot, data, blocks) if own is None else own
+    pos = np.full(len(data), np.nan)
     ang = np.full(len(data), np.nan)
     for sl, part in data_blocks(data):
-        T = forward_kinematics(robot, part.q)
-        pos[sl] = np.linalg.norm(T[:, :3, 3] - part.position, axis=1)
-        if part.n_rotation:
-            h = part.has_rotation
-            a = ang[sl]  # a view: written in place
-            a[h] = np.linalg.norm(rotvec_from_matrix(T[h, :3, :3] @ np.swapaxes(part.rotation[h], 1, 2)),
-                                  axis=1)
+        e = row_errors_by_unit(robot, part, blocks, own)
+        if "m" in e:
+            pos[sl] = e["m"]
+        if "rad" in e:
+            ang[sl] = e["rad"]
     return pos, ang
 
 
-def _row_norms(r, data):
+def _row_norms(r, data, blocks=None):
     """Per measurement, the squared norm of its weighted residuals and their count."""
-    M = len(data)
-    d2 = np.sum(r[:3 * M].reshape(M, 3) ** 2, axis=1)
-    dof = np.full(M, 3)
-    if data.n_rotation:
-        rr = r[3 * M:].reshape(-1, 3)
-        d2[data.has_rotation] += np.sum(rr ** 2, axis=1)
-        dof[data.has_rotation] += 3
-    return d2, dof
+    blocks = blocks_for(data) if blocks is None else blocks
+    return row_sums(split_residuals(r, data, blocks), data, blocks)
+
+
+def split_residuals(r, data, blocks):
+    """The stacked residual vector ``r`` of :func:`residuals` as one (n_b, dim_b) array per
+    block."""
+    sizes = [b.dim * n_rows(b, data) for b in blocks]
+    return [p.reshape(-1, b.dim) for p, b in zip(np.split(r, np.cumsum(sizes)[:-1]), blocks)]
 
 
 # -- identifiability ---------------------------------------------------------------------------
 def preference_order(robot: Robot, names) -> list:
     """Order in which parameters are admitted into the identified set.
 
-    Base, then tool, then joint parameters in chain order; last the ones that are only a
+    First the unknowns that are not the robot's (the residual blocks' own: the places a probe
+    touched, the offsets of markers, which the robot's parameters must not absorb); then
+    base, then tool, then joint parameters in chain order; last the ones that are only a
     fallback: Hayati's ``beta_i`` of links whose axes are not parallel, and ``d_i`` of links
     whose axes are (Hayati: ``beta_i`` replaces ``d_i`` there).
     """
     names = list(names)
+    mine = set(robot.param_names)
+    others = [n for n in names if n not in mine]
     parallel = set(robot.parallel)
     head, tail = [], []
     for n in robot.param_names:
@@ -188,7 +183,7 @@ def preference_order(robot: Robot, names) -> list:
     base = [n for n in head if n.startswith("base.")]
     tool = [n for n in head if n.startswith("tool.")]
     rest = [n for n in head if not n.startswith(("base.", "tool."))]
-    return base + tool + rest + tail
+    return others + base + tool + rest + tail
 
 
 @dataclass(frozen=True)
@@ -214,19 +209,25 @@ class Identifiability:
     weak_directions: list = field(default_factory=list)
 
 
-def identifiability(robot: Robot, data, free=None, *, J=None, tol=DEPENDENCY_TOL,
-                    first=()) -> Identifiability:
+def identifiability(robot: Robot, data: Any, free: Sequence[str] | None = None, *,
+                    J: np.ndarray | None = None, tol: float = DEPENDENCY_TOL,
+                    first: Sequence[str] = (), blocks: Sequence[Block] | None = None) -> Identifiability:
     """The identifiable subset of ``free`` by ordered, column-scaled Gram-Schmidt.
 
-    Columns are scaled to unit norm, then admitted in :func:`preference_order`; a column
-    whose component outside the span of those already admitted is below ``tol`` is held, and
-    the admitted parameters it is a combination of are named. Names in ``first`` come before
-    the others and are judged by the structural tolerance ``DEPENDENCY_TOL``.
+    The unknowns are the robot's parameters and the residual blocks' own (``blocks``,
+    default those of the data), the columns of ``J`` in that order (default: the Jacobian of
+    :func:`residuals`). Columns are scaled to unit norm, then admitted in
+    :func:`preference_order`; a column whose component outside the span of those already
+    admitted is below ``tol`` is held, and the admitted parameters it is a combination of are
+    named. Names in ``first`` come before the others and are judged by the structural
+    tolerance ``DEPENDENCY_TOL``.
     """
-    names = list(robot.param_names)
+    if blocks is None:  # a Jacobian given without data: the robot's parameters are its columns
+        blocks = blocks_for(data) if data is not None else ()
+    names = parameter_names(robot, blocks)
     free = list(names if free is None else free)
     if J is None:
-        _, J = residuals(robot, data)
+        _, J = residuals(robot, data, blocks=blocks)
     first = [n for n in first if n in free]
     order = first + [n for n in preference_order(robot, free) if n not in first]
     firsts = set(first)
@@ -298,7 +299,7 @@ def identifiability(robot: Robot, data, free=None, *, J=None, tol=DEPENDENCY_TOL
 _REFERENCE_CACHE: dict = {}
 
 
-def excitation_report(robot, data, candidates, ident):
+def excitation_report(robot, data, candidates, ident, blocks=None):
     """Why parameters that well-spread poses would identify are not identified by ``data``.
 
     Parameters
@@ -318,12 +319,13 @@ def excitation_report(robot, data, candidates, ident):
     InputError when the distinct poses give no more equations than identified parameters
     (the fit would be exact and say nothing).
     """
+    blocks = blocks_for(data) if blocks is None else blocks
     q = np.asarray(data.q)
     distinct = len(np.unique(np.round(q, 12), axis=0))
-    rows_per_pose = 6 if data.n_rotation else 3
-    if distinct * rows_per_pose <= ident.rank:
+    per_pose = n_equations(data, blocks) / max(len(data), 1)
+    if distinct * per_pose <= ident.rank:
         raise InputError(f"{data.source}: {_plural(len(data), 'row')} with "
-                         f"{_plural(distinct, 'distinct pose')} give {distinct * rows_per_pose} "
+                         f"{_plural(distinct, 'distinct pose')} give {distinct * per_pose:.0f} "
                          f"independent equations for {ident.rank} parameters: too few poses to "
                          "calibrate (the fit would be exact and say nothing)")
 
@@ -334,6 +336,8 @@ def excitation_report(robot, data, candidates, ident):
                            float(np.median(data.sigma_r)), source="reference")
         return set(identifiability(robot, ref, candidates).identified)
 
+    mine = set(robot.param_names)
+    candidates = [n for n in candidates if n in mine]  # the robot's: what poses show
     rng = np.random.default_rng(REFERENCE_SEED)
     qr = random_configurations(robot, REFERENCE_POSES, rng)
     # the same nominal model and candidates give the same reference (cross-validation folds,
@@ -347,8 +351,10 @@ def excitation_report(robot, data, candidates, ident):
         if len(_REFERENCE_CACHE) >= 32:
             _REFERENCE_CACHE.pop(next(iter(_REFERENCE_CACHE)))
         _REFERENCE_CACHE[key] = structural
-    lost = [n for n in candidates if n in structural and n not in ident.identified]
-    warns, reasons = [], {}
+    unseen = {n: why for b in blocks for n, why in b.unseen(robot).items()}
+    reasons = {n: unseen[n] for n in candidates if n in unseen and n not in ident.identified}
+    lost = [n for n in candidates if n in structural and n not in ident.identified and n not in unseen]
+    warns = []
     if not lost:
         return warns, reasons
     span = np.ptp(q, axis=0)

@@ -26,10 +26,11 @@ from ._prediction import predicted_workspace_error
 from ..model._model import FRAME_PARAMS, Robot
 from ..model._transforms import kabsch, rpy_from_matrix
 from ..formats._validate import CONSTANT_JOINT, check_finite_errors, check_fit, check_improvement
+from ._blocks import blocks_for, n_equations, n_rows, own_names, own_start, parameter_names
 from ._identifiability import (DEPENDENCY_TOL, ILL_CONDITIONED, WEAK_DIRECTION, Identifiability,  # noqa: F401 (re-exported)
                                preference_order, _column_factor,
                                _gram, _row_norms, _triangular_factor, excitation_report,
-                               identifiability, residual_vector, residuals, row_errors)
+                               identifiability, residual_vector, residuals, row_errors, split_residuals)
 
 METHODS = ("lm", "gauss-newton")
 LOSSES = ("linear", "huber", "soft_l1")
@@ -65,6 +66,11 @@ class CalibrationResult:
     errors_before, errors_after : arrays, shape (M,), position error per row (m)
     outliers : tuple of int, 0-based row indices flagged as outliers
     warnings : tuple of str
+    block_params, block_std_errors, block_unidentifiable : dicts name -> value, standard
+        error, why held, of the residual blocks' own unknowns (the places a probe touched, the
+        offsets of markers; empty for measured points and frames). ``rank``, ``dof`` and the
+        singular values count them with the robot's identified parameters; ``covariance`` is
+        the robot parameters' marginal covariance
     """
 
     x: np.ndarray
@@ -103,6 +109,9 @@ class CalibrationResult:
     used_rows: np.ndarray = None
     dof: int = 0  # residual degrees of freedom: equations minus identified parameters
     held_joints: dict = field(default_factory=dict)  # joint index -> the one value it had in the data
+    block_params: dict = field(default_factory=dict)  # the residual blocks' own unknowns: name -> value (SI)
+    block_std_errors: dict = field(default_factory=dict)  # ... and their standard errors
+    block_unidentifiable: dict = field(default_factory=dict)  # ... those held, name -> why
 
     def intervals(self, level=0.95) -> dict:
         """Half-widths of the ``level`` confidence intervals of the identified parameters
@@ -274,9 +283,10 @@ def influence(r, loss, f_scale):
     return r.copy(), np.ones_like(r)
 
 
-def flag_outliers(r, data, sigma, p_quantile=0.9999):
-    """Rows whose weighted residual norm exceeds the chi-square quantile at scale sigma."""
-    d2, dof = _row_norms(r, data)
+def flag_outliers(r, data, sigma, p_quantile=0.9999, blocks=None):
+    """Rows whose weighted residual norm (over every block that covers the row) exceeds the
+    chi-square quantile at scale sigma."""
+    d2, dof = _row_norms(r, data, blocks)
     lim = chi2_isf(1.0 - p_quantile, dof)  # chi2.ppf(p, k), without importing scipy (_chi2)
     if not sigma > 0:  # an exact fit: no row stands out
         return np.array([], dtype=int)
@@ -288,7 +298,8 @@ def flag_outliers(r, data, sigma, p_quantile=0.9999):
 
 def calibrate(robot: Robot, data, *, fix=(), free=None, method="lm", loss="linear",
               prior_sigma_length=None, prior_sigma_angle=None, register=True,
-              drop_outliers=False, max_iterations=200, outlier_quantile=0.9999) -> CalibrationResult:
+              drop_outliers=False, max_iterations=200, outlier_quantile=0.9999,
+              blocks=None) -> CalibrationResult:
     """Identify a robot's parameters from measurements.
 
     Parameters
@@ -307,122 +318,153 @@ def calibrate(robot: Robot, data, *, fix=(), free=None, method="lm", loss="linea
     register : bool, start the base (and tool point) from a closed-form registration when
         that lowers the cost
     drop_outliers : bool, refit once without the rows flagged as outliers
+    blocks : sequence of :class:`~kinecal.calibration.Block`, optional: the residual blocks
+        (default: one per kind of measurement in ``data``); their own unknowns are fitted
+        with the robot's parameters
     """
     t0 = time.perf_counter()
+    _check_options(method, loss)
+    _check_data(robot, data)
+    blocks = tuple(blocks_for(data) if blocks is None else blocks)
+    eb, ab = row_errors(robot, data, blocks)  # the nominal model's: finite, or there is nothing to fit
+    check_finite_errors(robot, data, eb)
+    names = list(robot.param_names)
+    held_given = set(robot.select(fix)) if fix else set()
+    candidates = [n for n in (robot.select(free) if free is not None else names) if n not in held_given]
+    start, registration = _registered_start(robot, data, blocks, candidates, register)
+    solve = dict(held_given=held_given, method=method, loss=loss, s_len=prior_sigma_length,
+                 s_ang=prior_sigma_angle, max_iter=max_iterations, outlier_quantile=outlier_quantile)
+    result = _solve(robot, start, data, candidates, blocks=blocks, **solve)
+    if any(n.startswith("tool.") for n in candidates):
+        result = _second_look(result, robot, data, blocks, candidates, solve)
+    if drop_outliers:
+        result = _without_outliers(result, robot, start, data, candidates, solve)
+    calibrated = result.robot
+    own = np.array([result.own[n] for n in own_names(blocks)])
+    ea, aa = row_errors(calibrated, data, blocks, own)
+    check_improvement(data, eb, ea, ab, aa, result.used_rows, method)  # worse is no calibration
+    return _result(result, robot, data, held_given, (eb, ab, ea, aa), method, loss, drop_outliers,
+                   registration, time.perf_counter() - t0)
+
+
+def _check_options(method, loss):
     if method not in METHODS:
         raise InputError(f"unknown method {method!r} ({', '.join(METHODS)})")
     if loss not in LOSSES:
         raise InputError(f"unknown loss {loss!r} ({', '.join(LOSSES)})")
     if method == "gauss-newton" and loss != "linear":
         raise InputError("the gauss-newton method takes only the linear loss")
-    _check_data(robot, data)
-    eb, ab = row_errors(robot, data)  # the nominal model's: finite, or there is nothing to fit
-    check_finite_errors(robot, data, eb)
-    names = list(robot.param_names)
-    held_given = set(robot.select(fix)) if fix else set()
-    candidates = [n for n in (robot.select(free) if free is not None else names) if n not in held_given]
-    if not data.n_rotation:
-        pass  # orientation-only parameters are found to have no effect by identifiability
-    nominal = robot
-    start = robot
-    registration = ""
+
+
+def _registered_start(robot, data, blocks, candidates, register):
+    """The starting model: the base (and tool point) from a closed-form registration of the
+    measured points where that lowers the cost, else the given robot."""
     base_free = all(f"base.{k}" in candidates for k in ("x", "y", "z", "yaw", "pitch", "roll"))
-    if register and base_free and len(data) >= 3:
-        tool_free = all(f"tool.{k}" in candidates for k in ("x", "y", "z"))
-        try:
-            reg = register_frames(robot, data, estimate_tool=tool_free)
-            c0 = np.sum(residual_vector(robot, data) ** 2)
-            c1 = np.sum(residual_vector(reg, data) ** 2)
-            if c1 < c0:
-                start = reg
-                registration = "base" + (" and tool point" if tool_free else "") + " from closed-form registration"
-        except np.linalg.LinAlgError:
-            pass
+    if not (register and base_free and len(data) >= 3):
+        return robot, ""
+    tool_free = all(f"tool.{k}" in candidates for k in ("x", "y", "z"))
+    try:
+        reg = register_frames(robot, data, estimate_tool=tool_free)
+        c0 = np.sum(residual_vector(robot, data, blocks=blocks) ** 2)
+        c1 = np.sum(residual_vector(reg, data, blocks=blocks) ** 2)
+    except np.linalg.LinAlgError:
+        return robot, ""
+    if c1 < c0:
+        return reg, "base" + (" and tool point" if tool_free else "") + " from closed-form registration"
+    return robot, ""
+
+
+def _second_look(result, nominal, data, blocks, candidates, solve):
+    """The nominal tool point may sit on the last joint's axis (the flange centre, an unknown
+    reflector given as zero) while the real point is off it: then the last links' parameters
+    the nominal structure held are separable after all. Admit those that are clearly
+    separable at the fitted model (a component of at least 1/WEAK_DIRECTION outside the span
+    of the rest: not a direction that would be named weak; a point a millimetre off the axis,
+    where a joint error moved the fitted one, makes a5 and theta5 only barely separable and
+    their fit worse), and refit from there when that lowers the residuals significantly."""
+    fitted = result.robot
+    own = np.array([result.own[n] for n in own_names(blocks)])
+    look = identifiability(fitted, data, candidates + own_names(blocks), tol=SECOND_LOOK_TOL,
+                           J=_column_factor(fitted, data, blocks=blocks, own=own),
+                           first=result.identified, blocks=blocks)
+    if not set(look.identified) > set(result.identified):
+        return result
+    added = [n for n in look.identified if n not in result.identified]
+    try:
+        again = _solve(nominal, fitted, data, candidates, blocks=blocks, own=own, structure=fitted,
+                       admit_tol=SECOND_LOOK_TOL, first=result.identified, ident=look, **solve)
+        added = [n for n in again.identified if n not in result.identified]
+    except ComputationError:  # the first fit stands
+        again = None
+    if again is not None and _significant(result, again, data, blocks=blocks):
+        return replace(
+            again,
+            warnings=[w for w in result.warnings if not w.startswith("poorly")] + [
+                w for w in again.warnings if w not in result.warnings],
+            unidentifiable={n: result.unidentifiable.get(n, why) for n, why in again.unidentifiable.items()},
+            notes=("the measured point lies off the last joint axis: identified also " + ", ".join(added),),
+            structure=fitted, first=result.identified)
+    return replace(result, notes=result.notes + (
+        "the measured point lies off the last joint axis, but " + ", ".join(added)
+        + " would not lower the residuals significantly (F-test, 1%): held",))
+
+
+def _without_outliers(result, nominal, start, data, candidates, solve):
+    """Refit without the flagged rows, with the plain least squares that is efficient on the
+    Gaussian rest, until no further row is flagged (three rounds at most)."""
     rows = np.arange(len(data))
-    result = _solve(nominal, start, data, candidates, held_given, method, loss,
-                    prior_sigma_length, prior_sigma_angle, max_iterations, outlier_quantile)
-    if any(n.startswith("tool.") for n in candidates):
-        # The nominal tool point may sit on the last joint's axis (the flange centre, an
-        # unknown reflector given as zero) while the real point is off it: then the last
-        # links' parameters the nominal structure held are separable after all. Admit those
-        # that are clearly separable at the fitted model (a component of at least
-        # 1/WEAK_DIRECTION outside the span of the rest: not a direction that would be named
-        # weak; a point a millimetre off the axis, where a joint error moved the fitted one,
-        # makes a5 and theta5 only barely separable and their fit worse), and refit from there.
-        fitted = result.robot
-        look = identifiability(fitted, data, candidates, tol=SECOND_LOOK_TOL,
-                               J=_column_factor(fitted, data),
-                               first=result.identified)
-        if set(look.identified) > set(result.identified):
-            added = [n for n in look.identified if n not in result.identified]
-            try:
-                again = _solve(nominal, fitted, data, candidates, held_given, method, loss,
-                               prior_sigma_length, prior_sigma_angle, max_iterations, outlier_quantile,
-                               structure=fitted, admit_tol=SECOND_LOOK_TOL,
-                               first=result.identified, ident=look)
-                added = [n for n in again.identified if n not in result.identified]
-            except ComputationError:  # the first fit stands
-                again = None
-            if again is not None and _significant(result, again, data):
-                result = replace(
-                    again,
-                    warnings=[w for w in result.warnings if not w.startswith("poorly")] + [
-                        w for w in again.warnings if w not in result.warnings],
-                    unidentifiable={n: result.unidentifiable.get(n, why)
-                                    for n, why in again.unidentifiable.items()},
-                    notes=("the measured point lies off the last joint axis: identified also "
-                           + ", ".join(added),),
-                    structure=fitted, first=result.identified)
-            else:
-                result = replace(result, notes=result.notes + (
-                    "the measured point lies off the last joint axis, but " + ", ".join(added)
-                    + " would not lower the residuals significantly (F-test, 1%): held",))
-    if drop_outliers:
-        # refit without the flagged rows, with the plain least squares that is efficient on
-        # the Gaussian rest, until no further row is flagged (three rounds at most)
-        dropped = np.array([], dtype=int)
-        for _ in range(3):
-            new = np.setdiff1d((rows if result.used_rows is None else result.used_rows)[result.outliers], dropped)
-            if not len(new):
-                break
-            dropped = np.union1d(dropped, new)
-            keep = np.setdiff1d(rows, dropped)
-            structure, notes, first = result.structure, result.notes, result.first
-            result = _solve(nominal, start, data.subset(keep), candidates, held_given,
-                            "lm" if method == "lm" else method, "linear", prior_sigma_length,
-                            prior_sigma_angle, max_iterations, outlier_quantile,
-                            structure=structure, admit_tol=SECOND_LOOK_TOL, first=first)
-            result = replace(result, structure=structure, notes=notes, first=first, used_rows=keep)
-        if len(dropped):
-            result = replace(result, outliers=dropped)
-    calibrated = result.robot
-    ea, aa = row_errors(calibrated, data)
-    check_improvement(data, eb, ea, ab, aa, result.used_rows, method)  # worse is no calibration
-    x_all = calibrated.params
-    corrections = dict(zip(names, x_all - nominal.params))
-    fixed = tuple(n for n in names if n not in result.identified)
-    unid = dict(result.unidentifiable)
+    dropped = np.array([], dtype=int)
+    for _ in range(3):
+        new = np.setdiff1d((rows if result.used_rows is None else result.used_rows)[result.outliers], dropped)
+        if not len(new):
+            break
+        dropped = np.union1d(dropped, new)
+        keep = np.setdiff1d(rows, dropped)
+        structure, notes, first = result.structure, result.notes, result.first
+        result = _solve(nominal, start, data.subset(keep), candidates,
+                        **{**solve, "loss": "linear"}, structure=structure,
+                        admit_tol=SECOND_LOOK_TOL, first=first)
+        result = replace(result, structure=structure, notes=notes, first=first, used_rows=keep)
+    return replace(result, outliers=dropped) if len(dropped) else result
+
+
+def _result(fit, nominal, data, held_given, errors, method, loss, drop_outliers, registration, elapsed):
+    """The :class:`CalibrationResult` of a fit: the robot's parameters, with the residual
+    blocks' own unknowns beside them (their covariance is the marginal one: the robot's
+    block of the whole covariance)."""
+    eb, ab, ea, aa = errors
+    names = list(nominal.param_names)
+    calibrated = fit.robot
+    mine = set(names)
+    keep = [i for i, n in enumerate(fit.identified) if n in mine]
+    identified = tuple(fit.identified[i] for i in keep)
+    fixed = tuple(n for n in names if n not in identified)
+    unid = {n: why for n, why in fit.unidentifiable.items() if n in mine}
     for n in names:
-        if n not in result.identified and n not in unid:
+        if n not in identified and n not in unid:
             unid.setdefault(n, "held by the user" if n in held_given else "not a candidate")
-    warns = list(result.warnings)
-    if len(result.outliers):
-        warns.append(f"{len(result.outliers)} rows look like outliers (0-based: "
-                     f"{', '.join(map(str, result.outliers[:10]))}{'...' if len(result.outliers) > 10 else ''})"
+    warns = list(fit.warnings)
+    if len(fit.outliers):
+        warns.append(f"{len(fit.outliers)} rows look like outliers (0-based: "
+                     f"{', '.join(map(str, fit.outliers[:10]))}{'...' if len(fit.outliers) > 10 else ''})"
                      + ("" if drop_outliers or loss != "linear" else "; consider --loss huber or --drop-outliers"))
+    ix = np.ix_(keep, keep)
     return CalibrationResult(
-        x=result.x, cost=result.cost, status=result.status, message=result.message,
-        success=result.success, nfev=result.nfev, njev=result.njev, robot=calibrated,
-        nominal=nominal, identified=tuple(result.identified), fixed=fixed, unidentifiable=unid,
-        corrections=corrections, std_errors=result.std_errors, covariance=result.covariance,
-        correlation=result.correlation, rank=result.rank, condition_number=result.cond,
-        singular_values=result.singular_values, sigma=result.sigma, errors_before=eb,
+        x=fit.x[keep], cost=fit.cost, status=fit.status, message=fit.message,
+        success=fit.success, nfev=fit.nfev, njev=fit.njev, robot=calibrated,
+        nominal=nominal, identified=identified, fixed=fixed, unidentifiable=unid,
+        corrections=dict(zip(names, calibrated.params - nominal.params)),
+        std_errors={n: fit.std_errors[n] for n in identified}, covariance=fit.covariance[ix],
+        correlation=fit.correlation[ix], rank=fit.rank, condition_number=fit.cond,
+        singular_values=fit.singular_values, sigma=fit.sigma, errors_before=eb,
         errors_after=ea, angle_errors_before=ab, angle_errors_after=aa,
-        outliers=tuple(int(i) for i in result.outliers), method=method, loss=loss,
-        warnings=tuple(warns), weak_directions=result.weak, registration=registration,
-        notes=tuple(result.notes),
-        elapsed_s=time.perf_counter() - t0, used_rows=result.used_rows, dof=result.dof,
-        held_joints={int(j): float(data.q[0, j]) for j in np.flatnonzero(np.ptp(data.q, axis=0) < CONSTANT_JOINT)})
+        outliers=tuple(int(i) for i in fit.outliers), method=method, loss=loss,
+        warnings=tuple(warns), weak_directions=fit.weak, registration=registration,
+        notes=tuple(fit.notes), elapsed_s=elapsed, used_rows=fit.used_rows, dof=fit.dof,
+        held_joints={int(j): float(data.q[0, j]) for j in np.flatnonzero(np.ptp(data.q, axis=0) < CONSTANT_JOINT)},
+        block_params=dict(fit.own),
+        block_std_errors={n: fit.std_errors[n] for n in fit.own if n in fit.std_errors},
+        block_unidentifiable={n: why for n, why in fit.unidentifiable.items() if n not in mine})
 
 
 def _gauss_newton(fun, jac, x, max_iter, tol=1e-13):
@@ -440,10 +482,10 @@ def _gauss_newton(fun, jac, x, max_iter, tol=1e-13):
     return x, max_iter, False
 
 
-def _significant(small, big, data, level=0.01):
+def _significant(small, big, data, level=0.01, blocks=None):
     """Nested-model F-test: does the larger identified set lower the residuals significantly?"""
     from scipy.stats import f as f_dist
-    m = 3 * len(data) + 3 * data.n_rotation
+    m = n_equations(data, blocks)
     p1, p2 = len(small.identified), len(big.identified)
     rss1, rss2 = 2.0 * small.cost, 2.0 * big.cost
     if p2 <= p1 or m <= p2:
@@ -454,15 +496,15 @@ def _significant(small, big, data, level=0.01):
     return bool(F > f_dist.ppf(1.0 - level, p2 - p1, m - p2))
 
 
-def _prior_rows(robot, idx, x0, s_len, s_ang):
+def _prior_rows(robot, idx, s_len, s_ang):
     if s_len is None and s_ang is None:
         return None
     names = robot.param_names
     is_ang = robot.is_angle
     w = np.zeros(len(idx))
     for k, i in enumerate(idx):
-        if names[i].startswith(("base.", "tool.")):
-            continue
+        if i >= len(names) or names[i].startswith(("base.", "tool.")):
+            continue  # no prior on the frames, nor on the residual blocks' own unknowns
         s = s_ang if is_ang[i] else s_len
         if s is not None:
             if not s > 0:
@@ -487,9 +529,10 @@ def _column_equivalent(J):
 @dataclass(frozen=True, eq=False)
 class _Fit:
     """One least-squares identification (:func:`_solve`), before :func:`calibrate` makes a
-    :class:`CalibrationResult` of it; a refit (second look, outliers dropped) is a new one."""
+    :class:`CalibrationResult` of it; a refit (second look, outliers dropped) is a new one.
+    Its unknowns are the robot's parameters and the residual blocks' own."""
 
-    x: np.ndarray                   # the identified parameters' values (SI)
+    x: np.ndarray                   # the identified unknowns' values (SI)
     cost: float                     # half the sum of squared weighted residuals
     status: int
     message: str
@@ -497,7 +540,7 @@ class _Fit:
     nfev: int
     njev: int
     robot: Robot                    # the calibrated model
-    identified: tuple
+    identified: tuple               # the robot's parameters and the blocks' own unknowns
     unidentifiable: dict            # name -> why it is held
     std_errors: dict                # name -> standard error
     covariance: np.ndarray
@@ -510,229 +553,302 @@ class _Fit:
     warnings: list
     weak: list                      # weak directions of the identifiability
     dof: int
+    own: dict = field(default_factory=dict)  # the blocks' own unknowns at the solution
     notes: tuple = ()
     structure: Robot | None = None  # the model the identifiable set was judged at, when not nominal
     first: tuple = ()               # names admitted first there
     used_rows: np.ndarray | None = None  # the rows fitted, when outliers were dropped
 
 
-def _solve(nominal, start, data, candidates, held_given, method, loss, s_len, s_ang, max_iter,
-           outlier_quantile, structure=None, admit_tol=DEPENDENCY_TOL, first=(), ident=None):
-    names = list(nominal.param_names)
-    # the structure (which parameters the pose set can tell apart) is a property of the
-    # nominal model, not of the values a registration or a fit moves it to: a measured point
-    # registered a few mm off the last axis must not make joint 5's a and theta separable
-    if structure is None:
-        ident = identifiability(nominal, data, candidates, J=_column_factor(nominal, data))
-    elif ident is None:  # a second look at a fitted model: admit only what is clearly separable there
-        ident = identifiability(structure, data, candidates, J=_column_factor(structure, data),
-                                tol=admit_tol, first=first)
-    if structure is None:
-        data_warns, lost = excitation_report(nominal, data, candidates, ident)
-    else:  # a second look at a fit whose data were judged already
-        data_warns, lost = [], {}
-    if not ident.identified:
-        raise InputError(f"{data.source}: the data identify no parameter "
-                         f"({len(data)} rows; {len(candidates)} candidates)")
-    idx = np.array([names.index(n) for n in ident.identified])
-    x_start = start.params
-    held = np.setdiff1d(np.arange(len(names)), idx)
-    x_start[held] = nominal.params[held]  # held at their given values, not where a registration put them
-    prior_center = nominal.params[idx]
-    pw = _prior_rows(nominal, idx, x_start, s_len, s_ang)
-    n_rows = 3 * len(data) + 3 * data.n_rotation
-    if n_rows <= len(idx):
-        raise InputError(f"{data.source}: {len(data)} rows give {n_rows} equations for "
-                         f"{len(idx)} identifiable parameters; a fit needs more equations than "
-                         "parameters (measure more poses or --fix more)")
-    dof = n_rows - len(idx)  # residual degrees of freedom
-    # a fit's residuals are smaller than the noise by sqrt((m - p) / m): scales undo that
-    inflate = np.sqrt(n_rows / dof)
+class _Problem:
+    """What one identification works on: the unknowns (the robot's parameters, then the
+    residual blocks' own), which of them are fitted (``idx``), their start, an optional
+    Gaussian prior, and the weighted residuals as functions of the fitted values ``xs``."""
 
-    def values(xs):
-        x = x_start.copy()
-        x[idx] = xs
+    def __init__(self, nominal, start, data, blocks, idx, own0, s_len, s_ang):
+        self.nominal, self.start, self.data, self.blocks = nominal, start, data, blocks
+        self.names = parameter_names(nominal, blocks)
+        self.E = len(nominal.param_names)
+        self.idx = idx
+        x_start = np.concatenate([start.params, own0])
+        held = np.setdiff1d(np.arange(len(self.names)), idx)
+        nominal_all = np.concatenate([nominal.params, own0])
+        x_start[held] = nominal_all[held]  # held at their given values, not where a registration put them
+        self.x_start = x_start
+        self.prior_center = nominal_all[idx]
+        self.pw = _prior_rows(nominal, idx, s_len, s_ang)
+        self.n_eq = n_equations(data, blocks)
+        self.dof = self.n_eq - len(idx)  # residual degrees of freedom
+        # a fit's residuals are smaller than the noise by sqrt((m - p) / m): scales undo that
+        self.inflate = np.sqrt(self.n_eq / self.dof) if self.dof > 0 else 1.0
+        self._last: dict = {"asked": True}
+        self._here: dict = {}
+
+    def values(self, xs):
+        x = self.x_start.copy()
+        x[self.idx] = xs
         return x
 
-    def model(xs):
-        return start.with_params(values(xs))
+    def chain(self, xs):
+        """The robot at ``xs`` (its chain rebound, no new Robot) and the blocks' own values."""
+        x = self.values(xs)
+        return rebind(self.start, x[:self.E]), x[self.E:]
 
-    last = {"asked": True}
+    def model(self, xs):
+        x = self.values(xs)
+        return self.start.with_params(x[:self.E]), x[self.E:]
 
-    def evaluate(xs, jacobian):
+    def residual_vector(self, xs):
+        chain, own = self.chain(xs)
+        return residual_vector(chain, self.data, blocks=self.blocks, own=own)
+
+    def prior(self, xs):
+        return None if self.pw is None else self.pw * (xs - self.prior_center)
+
+    # -- the whole problem, for the robust losses: every residual and the Jacobian ---------
+    def _evaluate(self, xs, jacobian):
         # the inner loop evaluates the chain at new values (rebind), no new Robot. The solver
         # asks for the Jacobian where it accepted a step, after the residuals there: while it
         # accepts its steps, one walk of the chain gives both; after a rejected step (no
         # Jacobian asked), the next point's residuals come alone
+        last = self._last
         key = xs.tobytes()
         if last.get("key") != key:
-            chain = rebind(start, values(xs))
-            r, J = residuals(chain, data, jacobian=jacobian or last["asked"], columns=idx)
-            last.update(key=key, chain=chain, r=r, J=J, asked=jacobian)
+            chain, own = self.chain(xs)
+            r, J = residuals(chain, self.data, jacobian=jacobian or last["asked"], columns=self.idx,
+                             blocks=self.blocks, own=own)
+            last.update(key=key, chain=chain, own=own, r=r, J=J, asked=jacobian)
         elif jacobian:
             last["asked"] = True
             if last["J"] is None:
-                last["r"], last["J"] = residuals(last["chain"], data, columns=idx)
+                last["r"], last["J"] = residuals(last["chain"], self.data, columns=self.idx,
+                                                 blocks=self.blocks, own=last["own"])
         return last["r"], last["J"]
 
-    def fun(xs):
-        r = evaluate(xs, False)[0].copy()
-        if pw is not None:
-            r = np.concatenate([r, pw * (xs - prior_center)])
-        return r
+    def fun(self, xs):
+        r = self._evaluate(xs, False)[0].copy()
+        return r if self.pw is None else np.concatenate([r, self.prior(xs)])
 
-    def jac(xs):
-        J = evaluate(xs, True)[1].copy()  # the identified parameters' columns only
-        if pw is not None:
-            J = np.vstack([J, np.diag(pw)])
-        return J
+    def jac(self, xs):
+        J = self._evaluate(xs, True)[1].copy()  # the identified unknowns' columns only
+        return J if self.pw is None else np.vstack([J, np.diag(self.pw)])
 
-    # The linear loss: Levenberg-Marquardt's and Gauss-Newton's steps, predicted reductions and
-    # gradients read the Jacobian only through J^T J and J^T r, and the residuals only through
-    # |r|. The solver is given the compact problem of p + 1 rows with the same steps
+    # -- the compact problem, for the linear loss ------------------------------------------
+    # Levenberg-Marquardt's and Gauss-Newton's steps, predicted reductions and gradients
+    # read the Jacobian only through J^T J and J^T r, and the residuals only through |r|.
+    # The solver is given the compact problem of p + 1 rows with the same steps
     # (_blockwise.compact_problem): |r| from the residuals alone, the factor of [J r]
     # accumulated block by block. Memory does not grow with the rows (the robust losses weigh
     # each residual, and keep the whole problem: fun and jac above)
-    here = {}
-
-    def fun_compact(xs):
+    def fun_compact(self, xs):
+        here = self._here
         key = xs.tobytes()
         if here.get("key") != key:
-            chain = rebind(start, values(xs))
-            ss = sum(float(np.sum(residuals(chain, part, jacobian=False)[0] ** 2))
-                     for _, part in data_blocks(data))
-            if pw is not None:
-                ss += float(np.sum((pw * (xs - prior_center)) ** 2))
-            here.update(key=key, chain=chain, norm=np.sqrt(ss), F=None)
+            chain, own = self.chain(xs)
+            ss = sum(float(np.sum(residuals(chain, part, jacobian=False, blocks=self.blocks, own=own)[0] ** 2))
+                     for _, part in data_blocks(self.data))
+            if self.pw is not None:
+                ss += float(np.sum(self.prior(xs) ** 2))
+            here.update(key=key, chain=chain, own=own, norm=np.sqrt(ss), F=None)
         f = np.zeros(len(xs) + 1)
         f[-1] = here["norm"]
         return f
 
-    def jac_compact(xs):
-        fun_compact(xs)  # the chain at xs
+    def jac_compact(self, xs):
+        self.fun_compact(xs)  # the chain at xs
+        here = self._here
         if here["F"] is None:
             if not np.isfinite(here["norm"]):  # a diverged step: no factorisation of infinities
                 here["F"] = np.full((len(xs) + 1, len(xs)), np.nan)
             else:
-                prior = None if pw is None else np.column_stack([np.diag(pw), pw * (xs - prior_center)])
-                here["F"] = compact_problem(_triangular_factor(here["chain"], data, idx,
-                                                               with_residuals=True, extra=prior))
+                pw = self.pw
+                prior = None if pw is None else np.column_stack([np.diag(pw), self.prior(xs)])
+                here["F"] = compact_problem(_triangular_factor(here["chain"], self.data, self.idx,
+                                                               with_residuals=True, extra=prior,
+                                                               blocks=self.blocks, own=here["own"]))
         return here["F"].copy()
 
-    xs0 = x_start[idx]
-    nfev = njev = 0
-    status, message, success = 0, "", False
-    if method == "lm" or loss != "linear":
-        def solve(loss_, f_scale):
-            f, j = (fun_compact, jac_compact) if loss_ == "linear" else (fun, jac)
-            m = "lm" if loss_ == "linear" and len(f(xs0)) >= len(xs0) else "trf"
-            with _warnings.catch_warnings():
-                _warnings.simplefilter("ignore", RuntimeWarning)
-                if m == "lm":  # scipy's method, without importing scipy.optimize (_lm)
-                    return levenberg_marquardt(f, j, xs0, ftol=1e-15, xtol=1e-15, gtol=1e-15,
-                                               max_nfev=max_iter * (len(xs0) + 1))
-                from scipy.optimize import least_squares  # robust losses: its trust region
-                return least_squares(f, xs0 if loss_ == "linear" else sol.x, jac=j, method=m,
-                                     x_scale="jac", loss=loss_, f_scale=f_scale,
-                                     ftol=1e-15, xtol=1e-15, gtol=1e-15,
-                                     max_nfev=max_iter * (len(xs0) + 1) if m == "lm" else max_iter)
-        sol = None
-        sol = solve("linear", 1.0)
-        nfev, njev = sol.nfev, (sol.njev or 0)
-        if loss != "linear":
-            # the scale of the first (plain) fit's residuals is pulled up by the outliers:
-            # re-estimated from each robust fit's residuals until it settles
-            # (the plain fit ran on the compact problem: its residuals come from the model)
-            scale = robust_sigma(residual_vector(rebind(start, values(sol.x)), data), data) * inflate
-            for _ in range(ROBUST_ITERATIONS):
-                f_scale = ROBUST_TUNING[loss] * scale
-                sol = solve(loss, f_scale)
-                nfev += sol.nfev
-                njev += sol.njev or 0
-                new = robust_sigma(sol.fun[:n_rows], data) * inflate
-                settled = abs(new - scale) <= ROBUST_SCALE_TOL * scale
-                scale = new
-                if settled:
-                    break
-        xs = sol.x
-        status, message = int(sol.status), str(sol.message)
-        success = sol.status > 0
-        if not success and loss == "linear":
-            # LM can crawl along a flat valley until its evaluation limit; the seed's
-            # pseudo-inverse steps finish such a fit, or the failure stands
-            xs_gn, it, done = _gauss_newton(fun_compact, jac_compact, xs, 20)
-            nfev += it
-            njev += it
-            if done:
-                xs, status, success = xs_gn, 2, True
-                message = f"{message}; Gauss-Newton finished in {it} iterations"
-    else:
-        xs, it, done = _gauss_newton(fun_compact, jac_compact, xs0, max_iter)
-        nfev, njev = it, it
-        status, success = (2, True) if done else (0, False)
+
+def _identify_set(nominal, data, blocks, own0, candidates, structure, admit_tol, first, ident):
+    """Which unknowns the fit identifies, and why the data lose those they lose."""
+    # the structure (which parameters the pose set can tell apart) is a property of the
+    # nominal model, not of the values a registration or a fit moves it to: a measured point
+    # registered a few mm off the last axis must not make joint 5's a and theta separable
+    if structure is None:
+        ident = identifiability(nominal, data, candidates, blocks=blocks,
+                                J=_column_factor(nominal, data, blocks=blocks, own=own0))
+        data_warns, lost = excitation_report(nominal, data, candidates, ident, blocks)
+    else:  # a second look at a fit whose data were judged already
+        if ident is None:  # admit only what is clearly separable there
+            ident = identifiability(structure, data, candidates, blocks=blocks, tol=admit_tol, first=first,
+                                    J=_column_factor(structure, data, blocks=blocks, own=own0))
+        data_warns, lost = [], {}
+    if not ident.identified:
+        raise InputError(f"{data.source}: the data identify no parameter "
+                         f"({len(data)} rows; {len(candidates)} candidates)")
+    return ident, data_warns, lost
+
+
+def _least_squares(pb, method, loss, max_iter):
+    """Levenberg-Marquardt (or scipy's trust region for a robust loss) or Gauss-Newton.
+
+    Returns
+    -------
+    xs, nfev, njev, status, message, success, and the robust loss's scale and f_scale (None
+    for the linear loss)
+    """
+    xs0 = pb.x_start[pb.idx]
+    scale = f_scale = None
+    if method != "lm" and loss == "linear":
+        xs, it, done = _gauss_newton(pb.fun_compact, pb.jac_compact, xs0, max_iter)
         message = (f"the step fell below 1e-13 after {it} iterations" if done
                    else "the maximum number of iterations was reached")
+        return xs, it, it, 2 if done else 0, message, done, None, None
+
+    def solve(loss_, f_scale, x0):
+        f, j = (pb.fun_compact, pb.jac_compact) if loss_ == "linear" else (pb.fun, pb.jac)
+        m = "lm" if loss_ == "linear" and len(f(xs0)) >= len(xs0) else "trf"
+        with _warnings.catch_warnings():
+            _warnings.simplefilter("ignore", RuntimeWarning)
+            if m == "lm":  # scipy's method, without importing scipy.optimize (_lm)
+                return levenberg_marquardt(f, j, x0, ftol=1e-15, xtol=1e-15, gtol=1e-15,
+                                           max_nfev=max_iter * (len(xs0) + 1))
+            from scipy.optimize import least_squares  # robust losses: its trust region
+            return least_squares(f, x0, jac=j, method=m, x_scale="jac", loss=loss_, f_scale=f_scale,
+                                 ftol=1e-15, xtol=1e-15, gtol=1e-15, max_nfev=max_iter)
+    sol = solve("linear", 1.0, xs0)
+    nfev, njev = sol.nfev, (sol.njev or 0)
+    if loss != "linear":
+        # the scale of the first (plain) fit's residuals is pulled up by the outliers:
+        # re-estimated from each robust fit's residuals until it settles
+        # (the plain fit ran on the compact problem: its residuals come from the model)
+        scale = robust_sigma(pb.residual_vector(sol.x), pb.data) * pb.inflate
+        for _ in range(ROBUST_ITERATIONS):
+            f_scale = ROBUST_TUNING[loss] * scale
+            sol = solve(loss, f_scale, sol.x)
+            nfev += sol.nfev
+            njev += sol.njev or 0
+            new = robust_sigma(sol.fun[:pb.n_eq], pb.data) * pb.inflate
+            settled = abs(new - scale) <= ROBUST_SCALE_TOL * scale
+            scale = new
+            if settled:
+                break
+    xs, status, message = sol.x, int(sol.status), str(sol.message)
+    success = sol.status > 0
+    if not success and loss == "linear":
+        # LM can crawl along a flat valley until its evaluation limit; the seed's
+        # pseudo-inverse steps finish such a fit, or the failure stands
+        xs_gn, it, done = _gauss_newton(pb.fun_compact, pb.jac_compact, xs, 20)
+        nfev += it
+        njev += it
+        if done:
+            xs, status, success = xs_gn, 2, True
+            message = f"{message}; Gauss-Newton finished in {it} iterations"
+    return xs, nfev, njev, status, message, success, scale, f_scale
+
+
+def _no_convergence(pb, xs, method, loss, nfev, message):
+    """The ComputationError of a fit that did not converge: what was tried, and where it
+    stopped (the weighted rms of the first block, at the nominal model and at the stop)."""
+    n0 = n_rows(pb.blocks[0], pb.data) * pb.blocks[0].dim
+    rms0 = float(np.sqrt(np.mean(residual_vector(pb.nominal, pb.data, blocks=pb.blocks,
+                                                 own=pb.x_start[pb.E:])[:n0] ** 2)))
+    rms1 = float(np.sqrt(np.mean(pb.residual_vector(xs)[:n0] ** 2)))
+    return ComputationError(f"{pb.data.source}: {method} ({loss} loss) did not converge after {nfev} "
+                            f"evaluations ({message}); {len(pb.idx)} parameters from {len(pb.data)} rows, "
+                            f"weighted rms {rms0:.4g} at the nominal model, {rms1:.4g} at the stop; "
+                            "try " + ("--method lm, " if method != "lm" else "")
+                            + ("--loss huber, " if loss == "linear" else "--loss linear, ")
+                            + "--drop-outliers or a starting robot closer to the real one; "
+                            "nothing was written")
+
+
+def _flag_rows(pb, r, loss, outlier_quantile):
+    """Rows flagged as outliers. Each block is judged at its own scale: the sigmas given for
+    the kinds of measurement (positions, orientations, ...) may be off by different factors
+    (a pendant's rounding, a --sigma-mm too small)."""
+    if pb.n_eq <= len(pb.idx) + 3:
+        return np.array([], dtype=int)
+    scaled = []
+    for b in split_residuals(r, pb.data, pb.blocks):
+        b = b.ravel()
+        if not len(b):
+            scaled.append(b)
+            continue
+        s_b = robust_sigma(b, pb.data) * pb.inflate
+        if loss == "linear":
+            s_b = min(s_b, float(np.sqrt(np.mean(b ** 2))) * pb.inflate)
+        scaled.append(b / max(s_b, OUTLIER_SCALE_FLOOR))
+    return flag_outliers(np.concatenate(scaled), pb.data, 1.0, outlier_quantile, blocks=pb.blocks)
+
+
+def _covariance(pb, chain, own, xs, r, loss, scale, f_scale):
+    """The identified unknowns' covariance and the scale of the residuals.
+
+    The linear loss: ``sigma^2 (J^T J)^-1`` with ``sigma^2 = |r|^2 / dof``. A robust loss:
+    an M-estimator's covariance (Huber 1981, sec. 7.6), ``K^2 [sum psi^2 / (m - p)] /
+    [mean psi']^2 (J^T J)^-1``, ``psi`` the loss's influence at the fit's residuals and scale,
+    and the robust scale of the residuals (the noise the inliers show).
+    """
+    H = _gram(chain, pb.data, pb.idx, blocks=pb.blocks, own=own)  # J.T @ J, by chunks
+    if pb.pw is not None:
+        H = H + np.diag(pb.pw ** 2)
+    if loss != "linear":
+        psi, dpsi = influence(r, loss, f_scale)
+        mean_d = max(float(np.mean(dpsi)), 1e-12)
+        K = 1.0 + len(pb.idx) / pb.n_eq * float(np.var(dpsi)) / mean_d ** 2
+        var_scale = K ** 2 * float(np.sum(psi ** 2)) / pb.dof / mean_d ** 2
+        sigma = scale
+    else:
+        sigma = float(np.sqrt(np.sum(r ** 2) / pb.dof))
+        var_scale = sigma ** 2
+    return var_scale * np.linalg.pinv(H), sigma
+
+
+def _solve(nominal, start, data, candidates, *, held_given, method, loss, s_len, s_ang, max_iter,
+           outlier_quantile, structure=None, admit_tol=DEPENDENCY_TOL, first=(), ident=None,
+           blocks=None, own=None):
+    """One least-squares identification of ``candidates`` (and the blocks' own unknowns)
+    from ``start``: which are identifiable, the fit, the outliers and the covariance."""
+    blocks = blocks_for(data) if blocks is None else blocks
+    own0 = own_start(start, data, blocks) if own is None else np.asarray(own, dtype=float)
+    names = parameter_names(nominal, blocks)
+    candidates = list(candidates) + [n for n in own_names(blocks) if n not in candidates]
+    ident, data_warns, lost = _identify_set(nominal, data, blocks, own0, candidates, structure,
+                                            admit_tol, first, ident)
+    idx = np.array([names.index(n) for n in ident.identified])
+    pb = _Problem(nominal, start, data, blocks, idx, own0, s_len, s_ang)
+    if pb.n_eq <= len(idx):
+        raise InputError(f"{data.source}: {len(data)} rows give {pb.n_eq} equations for "
+                         f"{len(idx)} identifiable parameters; a fit needs more equations than "
+                         "parameters (measure more poses or --fix more)")
+    xs, nfev, njev, status, message, success, scale, f_scale = _least_squares(pb, method, loss, max_iter)
     if not np.all(np.isfinite(xs)):
         raise ComputationError(f"{method}: the solution diverged (non-finite parameters); "
                                "try --loss huber or a better starting model")
-    if not success:  # what was tried, and where it stopped
-        rms0 = float(np.sqrt(np.mean(residual_vector(nominal, data)[:3 * len(data)] ** 2)))
-        rms1 = float(np.sqrt(np.mean(residual_vector(rebind(start, values(xs)), data)[:3 * len(data)] ** 2)))
-        raise ComputationError(f"{data.source}: {method} ({loss} loss) did not converge after {nfev} "
-                               f"evaluations ({message}); {len(idx)} parameters from {len(data)} rows, "
-                               f"weighted rms {rms0:.4g} at the nominal model, {rms1:.4g} at the stop; "
-                               "try " + ("--method lm, " if method != "lm" else "")
-                               + ("--loss huber, " if loss == "linear" else "--loss linear, ")
-                               + "--drop-outliers or a starting robot closer to the real one; "
-                               "nothing was written")
-    calibrated = model(xs)
-    check_fit(calibrated, data, method, nfev, nominal)
-    r = residual_vector(calibrated, data)
-    sigma_ls = float(np.sqrt(np.sum(r ** 2) / dof))
-    # Each block (positions, orientations) is judged at its own scale: the sigmas given for
-    # the two may be off by different factors (a pendant's rounding, a --sigma-mm too small)
-    blocks = np.split(r, [3 * len(data)])
-    scaled = []
-    for b in blocks:
-        if not len(b):
-            continue
-        s_b = robust_sigma(b, data) * inflate
-        if loss == "linear":
-            s_b = min(s_b, float(np.sqrt(np.mean(b ** 2))) * inflate)
-        scaled.append(b / max(s_b, OUTLIER_SCALE_FLOOR))
-    outliers = (flag_outliers(np.concatenate(scaled), data, 1.0, outlier_quantile)
-                if n_rows > len(idx) + 3 else np.array([], dtype=int))
-    H = _gram(calibrated, data, idx)  # J.T @ J, by blocks
-    if pw is not None:
-        H = H + np.diag(pw ** 2)
-    if loss != "linear":
-        # an M-estimator's covariance (Huber 1981, sec. 7.6): K^2 [sum psi^2 / (m - p)] /
-        # [mean psi']^2 (J^T J)^-1, psi the loss's influence at the fit's residuals and scale
-        psi, dpsi = influence(r, loss, f_scale)
-        mean_d = max(float(np.mean(dpsi)), 1e-12)
-        K = 1.0 + len(idx) / n_rows * float(np.var(dpsi)) / mean_d ** 2
-        var_scale = K ** 2 * float(np.sum(psi ** 2)) / dof / mean_d ** 2
-        sigma = scale  # the robust scale of the residuals: the noise the inliers show
-    else:
-        sigma = sigma_ls
-        var_scale = sigma ** 2
-    cov = var_scale * np.linalg.pinv(H)
+    if not success:
+        raise _no_convergence(pb, xs, method, loss, nfev, message)
+    calibrated, own_fit = pb.model(xs)
+    check_fit(calibrated, data, method, nfev, nominal,
+              errors=row_errors(calibrated, data, blocks, own_fit)[0])
+    r = residual_vector(calibrated, data, blocks=blocks, own=own_fit)
+    outliers = _flag_rows(pb, r, loss, outlier_quantile)
+    cov, sigma = _covariance(pb, calibrated, own_fit, xs, r, loss, scale, f_scale)
     se = np.sqrt(np.clip(np.diag(cov), 0, None))
     with np.errstate(invalid="ignore", divide="ignore"):
         corr = cov / np.outer(se, se)
     warns = list(data_warns)
-    few = equations_warning(n_rows, len(idx), 6 if data.n_rotation else 3)
+    few = equations_warning(pb.n_eq, len(idx), pb.n_eq / max(len(data), 1))
     if few:
         warns.append(f"{data.source}: {few}")
     if ident.weak_directions:
         dirs = "; ".join(" + ".join(f"{v:+.2f} {k}" for k, v in d.items()) for d in ident.weak_directions[:3])
         warns.append(f"poorly conditioned (condition number {ident.condition_number:.3g}): weak directions {dirs}")
-
-    cost = 0.5 * float(np.sum(r ** 2))
-    return _Fit(x=xs, cost=cost, status=status, message=message, success=success,
+    return _Fit(x=xs, cost=0.5 * float(np.sum(r ** 2)), status=status, message=message, success=success,
                 nfev=nfev, njev=njev, robot=calibrated, identified=ident.identified,
                 unidentifiable={n: (f"{lost[n]} ({why})" if n in lost else why)
                                 for n, why in ident.unidentifiable.items()},
                 std_errors=dict(zip(ident.identified, se)), covariance=cov, correlation=corr,
                 rank=ident.rank, cond=ident.condition_number, singular_values=ident.singular_values,
-                sigma=sigma, outliers=outliers, warnings=warns, weak=ident.weak_directions, dof=dof)
+                sigma=sigma, outliers=outliers, warnings=warns, weak=ident.weak_directions, dof=pb.dof,
+                own=dict(zip(own_names(blocks), own_fit)))

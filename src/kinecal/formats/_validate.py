@@ -272,11 +272,12 @@ def check_improvement(data, before, after, angle_before, angle_after, used=None,
                                f"check {hint}the robot, its tool and the units; nothing was written")
 
 
-def check_fit(robot, data, method, nfev, nominal=None) -> None:
+def check_fit(robot, data, method, nfev, nominal=None, errors=None) -> None:
     """ComputationError when a converged fit is no calibration: it still misses the median
     row by more than ``BAD_FIT_FRACTION`` of the robot's size (a local minimum or the wrong
     robot), or it scaled the robot's size (the sum of its link lengths) by more than
-    ``SIZE_FACTOR`` either way (data in other units, or of another robot)."""
+    ``SIZE_FACTOR`` either way (data in other units, or of another robot). ``errors``: the
+    fit's length error per row (m; default the measured point's distance)."""
     after = robot_reach(robot)
     before = robot_reach(nominal) if nominal is not None else after
     size = max(before, MIN_SIZE)
@@ -285,7 +286,8 @@ def check_fit(robot, data, method, nfev, nominal=None) -> None:
                                f"robot file of size {before:.4g} m (the sum of its link lengths): the "
                                "data are in other units (--length-unit, --joint-unit) or of another "
                                "robot; nothing was written")
-    e = np.linalg.norm(forward_kinematics(robot, data.q)[:, :3, 3] - data.position, axis=1)
+    e = (np.linalg.norm(forward_kinematics(robot, data.q)[:, :3, 3] - data.position, axis=1)
+         if errors is None else np.asarray(errors))
     med = float(np.median(e))  # the typical row: a few gross outliers do not count here
     if med > BAD_FIT_FRACTION * size:
         raise ComputationError(f"{data.source}: {method} converged after {nfev} evaluations to a model "

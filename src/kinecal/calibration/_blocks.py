@@ -1,0 +1,274 @@
+"""Residual blocks: each kind of measurement as calibration sees it.
+
+A block is one kind of measurement (a measured point, a measured orientation, ...). It
+covers some rows of the data and gives, for each, ``dim`` unweighted errors ``e`` and their
+derivatives by the robot's parameters and by the block's own unknowns (the places a touch
+probe visited, the offsets of markers: parameters that are not the robot's). Calibration
+weighs them by the block's sigmas::
+
+    r_b = e_b(x, u_b) / sigma_b          shape (n_b, dim_b), n_b the rows the block covers
+    dr_b / dx = (de_b / dx) / sigma_b    from the identification Jacobian at those rows
+    dr_b / du_b = (de_b / du_b) / sigma_b
+
+and stacks the blocks one after the other, each in the order of its rows. The solver, the
+identifiability, the outlier test (a row's weighted residuals over all the blocks that cover
+it) and the row errors read blocks only through this interface and know no kind by name:
+a new kind of measurement is a new subclass of :class:`Block` and an entry in
+:data:`BLOCK_KINDS` (docs/architecture.md).
+"""
+
+from __future__ import annotations
+
+from typing import Any, Sequence
+
+import numpy as np
+
+from ..model._kinematics import forward_kinematics, identification_jacobian
+from ..model._model import Robot
+from ..model._transforms import left_jacobian_inverse, rotvec_from_matrix
+
+ALL_ROWS = slice(None)
+
+
+class Block:
+    """One kind of measurement: what a subclass provides.
+
+    Attributes
+    ----------
+    kind : str, what the residuals measure, for messages and the report ("position")
+    unit : ``"m"`` or ``"rad"``, the unit of the unweighted errors
+    dim : int, residuals per row
+    orientation : bool, whether :meth:`errors` reads the orientation rows of the
+        identification Jacobian
+    names : tuple of str, the block's own unknowns (none for a measured point)
+    """
+
+    kind: str = "measurement"
+    unit: str = "m"
+    dim: int = 3
+    orientation: bool = False
+    names: tuple = ()
+
+    def rows(self, data: Any) -> slice | np.ndarray:
+        """The rows of ``data`` the block covers: a slice or indices, in order."""
+        return ALL_ROWS
+
+    def sigma(self, data: Any) -> np.ndarray:
+        """The standard deviation of each covered row's errors, shape (n,)."""
+        raise NotImplementedError
+
+    def start(self, robot: Robot, data: Any) -> np.ndarray:
+        """Starting values of the block's own unknowns, shape (len(names),)."""
+        return np.zeros(len(self.names))
+
+    def unseen(self, robot: Robot) -> dict:
+        """Robot parameters this kind of measurement cannot see, whatever the poses: name ->
+        why (a touch probe's data carry no measurement frame, say)."""
+        return {}
+
+    def errors(self, data: Any, T: np.ndarray, J: np.ndarray | None, own: np.ndarray,
+               jacobian: bool = True) -> tuple:
+        """Unweighted errors at the covered rows and their derivatives.
+
+        Parameters
+        ----------
+        data : the measurements (all rows; the block reads its own)
+        T : array, shape (M, 4, 4), the model's measured frame at every row of ``data``
+        J : array, shape (M, 6, c) (or (M, 3, c) where no block reads orientation), the
+            identification Jacobian's requested columns at every row, or None
+        own : array, shape (len(names),), the block's own unknowns
+
+        Returns
+        -------
+        e : array, shape (n, dim)
+        de_dx : array, shape (n, dim, c), or None without ``J``
+        de_du : array, shape (n, dim, len(names)), or None without ``jacobian``
+        """
+        raise NotImplementedError
+
+
+class PointBlock(Block):
+    """The measured point: ``e = p_model(q) - p_measured`` (m), every row."""
+
+    kind = "position"
+
+    def sigma(self, data):
+        return data.sigma_p
+
+    def errors(self, data, T, J, own, jacobian=True):
+        e = T[:, :3, 3] - data.position
+        return e, (None if J is None else J[:, :3]), None
+
+
+class OrientationBlock(Block):
+    """The measured frame's orientation, on full-pose rows:
+    ``e = log(R_model(q) R_measured^T)`` (rad), and ``J_l^{-1}(e)`` times the orientation
+    rows of the identification Jacobian (exact, not only at ``e = 0``)."""
+
+    kind = "orientation"
+    unit = "rad"
+    orientation = True
+
+    def rows(self, data):
+        h = data.has_rotation
+        return ALL_ROWS if h.all() else np.flatnonzero(h)
+
+    def sigma(self, data):
+        return data.sigma_r[self.rows(data)]
+
+    def errors(self, data, T, J, own, jacobian=True):
+        h = self.rows(data)
+        e = rotvec_from_matrix(T[h, :3, :3] @ np.swapaxes(data.rotation[h], 1, 2))
+        return e, (None if J is None else left_jacobian_inverse(e) @ J[h, 3:]), None
+
+    @staticmethod
+    def present(data) -> bool:
+        return bool(data.n_rotation)
+
+
+# The kinds calibration knows, in the order their residuals are stacked: a class whose
+# ``present(data)`` (default: always) says the data have such rows is made a block.
+BLOCK_KINDS: list = [PointBlock, OrientationBlock]
+
+
+def blocks_for(data: Any) -> tuple:
+    """The residual blocks of ``data``: one per kind of measurement it holds."""
+    return tuple(k() for k in BLOCK_KINDS if getattr(k, "present", lambda d: True)(data))
+
+
+def n_rows(block: Block, data: Any) -> int:
+    """How many rows of ``data`` the block covers."""
+    rows = block.rows(data)
+    return len(data) if isinstance(rows, slice) else len(rows)
+
+
+def n_equations(data: Any, blocks: Sequence[Block] | None = None) -> int:
+    """The number of weighted residuals: the sum of each block's rows times its ``dim``."""
+    blocks = blocks_for(data) if blocks is None else blocks
+    return sum(b.dim * n_rows(b, data) for b in blocks)
+
+
+def own_names(blocks: Sequence[Block]) -> list:
+    """The blocks' own unknowns, in stacking order."""
+    return [n for b in blocks for n in b.names]
+
+
+def own_start(robot: Robot, data: Any, blocks: Sequence[Block]) -> np.ndarray:
+    """Starting values of the blocks' own unknowns (:func:`own_names` order)."""
+    parts = [np.asarray(b.start(robot, data), dtype=float).reshape(len(b.names)) for b in blocks]
+    return np.concatenate(parts) if parts else np.zeros(0)
+
+
+def parameter_names(robot: Robot, blocks: Sequence[Block]) -> list:
+    """Every unknown of a calibration: the robot's parameters, then the blocks' own."""
+    return list(robot.param_names) + own_names(blocks)
+
+
+def _split_columns(columns, E, P):
+    """Requested columns (indices into the robot's E parameters then the P own unknowns) as
+    (robot columns, own columns - E, positions of each in the request)."""
+    cols = np.arange(E + P) if columns is None else np.asarray(columns, dtype=np.int64).reshape(-1)
+    is_robot = cols < E
+    return cols[is_robot], cols[~is_robot] - E, np.flatnonzero(is_robot), np.flatnonzero(~is_robot)
+
+
+def block_residuals(robot: Robot, data: Any, blocks: Sequence[Block] | None = None,
+                    own: np.ndarray | None = None, *, jacobian: bool = True,
+                    columns: Sequence[int] | None = None) -> tuple:
+    """Weighted residuals of every block and their Jacobian.
+
+    Parameters
+    ----------
+    robot : Robot with E parameters
+    data : Measurements with M rows
+    blocks : the residual blocks (default :func:`blocks_for`), with P own unknowns in all
+    own : array, shape (P,), their values (default :func:`own_start`)
+    columns : sequence of int, optional: the Jacobian of only these unknowns (indices into
+        :func:`parameter_names`), computed alone
+
+    Returns
+    -------
+    r : list of arrays, one per block, shape (n_b, dim_b), the weighted residuals
+    J : list of arrays, one per block, shape (n_b * dim_b, c) (rows as ``r_b.ravel()``), or
+        None without ``jacobian``
+    """
+    blocks = blocks_for(data) if blocks is None else blocks
+    E = len(robot.elements)  # a chain rebound by the solver has no names, only its elements
+    P = sum(len(b.names) for b in blocks)
+    own = own_start(robot, data, blocks) if own is None else np.asarray(own, dtype=float)
+    need_rot = any(b.orientation for b in blocks)
+    rcols, ocols, rpos, opos = _split_columns(columns, E, P)
+    c = len(rcols) + len(ocols)
+    Jx = None
+    if jacobian and len(rcols):
+        T, Jx = identification_jacobian(robot, data.q, orientation=need_rot,
+                                        columns=None if columns is None else rcols)
+    else:
+        T = forward_kinematics(robot, data.q)
+    rs, Js = [], ([] if jacobian else None)
+    off = 0
+    for b in blocks:
+        u = own[off:off + len(b.names)]
+        e, dx, du = b.errors(data, T, Jx, u, jacobian)
+        s = np.asarray(b.sigma(data), dtype=float)[:, None]
+        rs.append(e / s)
+        if jacobian:
+            n = e.shape[0]
+            Jb = np.zeros((n, b.dim, c))
+            if dx is not None:
+                Jb[:, :, rpos] = dx
+            if len(ocols):
+                mine = (ocols >= off) & (ocols < off + len(b.names))
+                if mine.any() and du is not None:
+                    Jb[:, :, opos[mine]] = du[:, :, ocols[mine] - off]
+            Js.append((Jb / s[:, :, None]).reshape(n * b.dim, c))
+        off += len(b.names)
+    return rs, Js
+
+
+def row_sums(rs: Sequence[np.ndarray], data: Any, blocks: Sequence[Block]) -> tuple:
+    """Per data row, the squared norm of its weighted residuals over every block that covers
+    it and how many residuals those are.
+
+    Returns
+    -------
+    d2 : array, shape (M,); dof : array of int, shape (M,)
+    """
+    d2 = np.zeros(len(data))
+    dof = np.zeros(len(data), dtype=int)
+    for b, r in zip(blocks, rs):
+        _add(d2, b.rows(data), np.sum(r ** 2, axis=1))
+        _add(dof, b.rows(data), b.dim)
+    return d2, dof
+
+
+def _add(acc, rows, values):
+    """``acc[rows] += values``, with repeated indices summed."""
+    if isinstance(rows, slice):
+        acc[rows] += values
+    else:
+        np.add.at(acc, rows, values)
+
+
+def row_errors_by_unit(robot: Robot, data: Any, blocks: Sequence[Block] | None = None,
+                       own: np.ndarray | None = None) -> dict:
+    """Unweighted errors per data row: for each unit (``"m"``, ``"rad"``), the root mean
+    square over the blocks of that unit that cover the row of each block's error norm
+    (the measured point's distance, the orientation's angle); NaN where no block of the unit
+    covers the row."""
+    blocks = blocks_for(data) if blocks is None else blocks
+    own = own_start(robot, data, blocks) if own is None else own
+    T = forward_kinematics(robot, data.q)
+    sums: dict = {}
+    off = 0
+    for b in blocks:
+        e = b.errors(data, T, None, own[off:off + len(b.names)], False)[0]
+        off += len(b.names)
+        s, k = sums.setdefault(b.unit, (np.zeros(len(data)), np.zeros(len(data))))
+        _add(s, b.rows(data), np.sum(e ** 2, axis=1))
+        _add(k, b.rows(data), 1.0)
+    out = {}
+    for unit, (s, k) in sums.items():
+        with np.errstate(invalid="ignore", divide="ignore"):
+            out[unit] = np.where(k > 0, np.sqrt(s / np.maximum(k, 1.0)), np.nan)
+    return out
