@@ -3,7 +3,10 @@
 from .._lazy import lazy_exports
 
 __getattr__, __dir__, __all__ = lazy_exports(__name__, {
-    '._identify': ('CalibrationResult', 'Identifiability', 'calibrate', 'identifiability', 'register_frames', 'residuals', 'row_errors'),
+    '._identify': ('CalibrationResult', 'calibrate', 'register_frames'),
+    '._identifiability': ('Identifiability', 'identifiability', 'residuals', 'row_errors'),
+    '._blocks': ('BLOCK_KINDS', 'Block', 'OrientationBlock', 'PointBlock', 'block_residuals', 'blocks_for',
+                 'parameter_names'),
     '._evaluate': ('cross_validate', 'evaluate', 'split_holdout'),
     '._prediction': ('predicted_position_std', 'predicted_workspace_error'),
     '._errormodels': ('candidate_parameters', 'dh_from_chain', 'select_by_press'),

@@ -23,7 +23,7 @@ from ..formats._data import Measurements
 from ..formats._validate import CONSTANT_JOINT, _plural
 from ..model._kinematics import forward_kinematics
 from ..model._model import Convention, Robot
-from ._blocks import (Block, block_residuals, blocks_for, n_equations, n_rows, own_start,
+from ._blocks import (Block, block_residuals, blocks_for, n_equations, n_rows, own_names, own_start,
                       parameter_names, row_errors_by_unit, row_sums)
 from ._blockwise import data_blocks, gram_update, triangular_update
 from ._simulate import random_configurations
@@ -207,6 +207,7 @@ class Identifiability:
     condition_number: float
     singular_values: np.ndarray
     weak_directions: list = field(default_factory=list)
+    partners: dict = field(default_factory=dict)  # held name -> the admitted names it depends on
 
 
 def identifiability(robot: Robot, data: Any, free: Sequence[str] | None = None, *,
@@ -238,7 +239,7 @@ def identifiability(robot: Robot, data: Any, free: Sequence[str] | None = None, 
     # column_i = Q[:k].T @ Rg[:k, i], Rg upper triangular (a QR factorisation, built as we go)
     Q = np.empty((len(order), J.shape[0]))
     Rg = np.zeros((len(order), len(order)))
-    chosen, held = [], {}
+    chosen, held, deps = [], {}, {}
     for n in order:
         if norms[n] <= 1e-12 * scale:
             held[n] = "no effect on the measurements"
@@ -260,6 +261,7 @@ def identifiability(robot: Robot, data: Any, free: Sequence[str] | None = None, 
             cmax = np.abs(coef).max()
             partners = [chosen[i] for i in big if abs(coef[i]) > 0.05 * cmax][:4]
             held[n] = "indistinguishable from " + ", ".join(partners)
+            deps[n] = tuple(partners)
             continue
         Q[k] = w / res
         Rg[:k, k] = c
@@ -283,6 +285,7 @@ def identifiability(robot: Robot, data: Any, free: Sequence[str] | None = None, 
         others = [i for i in ranked if i in part] or ranked
         held[chosen[drop]] = ("indistinguishable from " + ", ".join(chosen[i] for i in others[:4])
                               + f" together (condition number {cond:.2g})")
+        deps[chosen[drop]] = tuple(chosen[i] for i in others[:4])
         del chosen[drop]
     weak = []
     if cond > ILL_CONDITIONED:
@@ -292,7 +295,7 @@ def identifiability(robot: Robot, data: Any, free: Sequence[str] | None = None, 
             v = Vt[i]
             top = np.argsort(-np.abs(v))[:4]
             weak.append({chosen[t]: float(v[t]) for t in top if abs(v[t]) > 0.1})
-    return Identifiability(tuple(chosen), held, len(chosen), cond, s, weak)
+    return Identifiability(tuple(chosen), held, len(chosen), cond, s, weak, deps)
 
 
 # -- what the data can identify ----------------------------------------------------------------
@@ -351,9 +354,13 @@ def excitation_report(robot, data, candidates, ident, blocks=None):
         if len(_REFERENCE_CACHE) >= 32:
             _REFERENCE_CACHE.pop(next(iter(_REFERENCE_CACHE)))
         _REFERENCE_CACHE[key] = structural
+    # what the kinds of measurement cannot see is no fault of the poses: the parameters a
+    # block declares unseen, and those that depend on a block's own unknowns
     unseen = {n: why for b in blocks for n, why in b.unseen(robot).items()}
+    own = set(own_names(blocks))
     reasons = {n: unseen[n] for n in candidates if n in unseen and n not in ident.identified}
-    lost = [n for n in candidates if n in structural and n not in ident.identified and n not in unseen]
+    lost = [n for n in candidates if n in structural and n not in ident.identified and n not in unseen
+            and not own.intersection(ident.partners.get(n, ()))]
     warns = []
     if not lost:
         return warns, reasons
