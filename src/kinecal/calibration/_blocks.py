@@ -87,17 +87,32 @@ class Block:
         raise NotImplementedError
 
 
+def _mask_rows(mask):
+    """A boolean row mask as what :meth:`Block.rows` returns: every row as a slice (views,
+    no copies), else the indices."""
+    return ALL_ROWS if mask.all() else np.flatnonzero(mask)
+
+
 class PointBlock(Block):
-    """The measured point: ``e = p_model(q) - p_measured`` (m), every row."""
+    """The measured point (marker 1): ``e = p_model(q) - p_measured`` (m), on the rows that
+    measured it (``has_position``)."""
 
     kind = "position"
 
+    def rows(self, data):
+        return _mask_rows(getattr(data, "has_position", np.ones(len(data), dtype=bool)))
+
     def sigma(self, data):
-        return data.sigma_p
+        return data.sigma_p[self.rows(data)]
 
     def errors(self, data, T, J, own, jacobian=True):
-        e = T[:, :3, 3] - data.position
-        return e, (None if J is None else J[:, :3]), None
+        h = self.rows(data)
+        e = T[h, :3, 3] - data.position[h]
+        return e, (None if J is None else J[h, :3]), None
+
+    @staticmethod
+    def present(data) -> bool:
+        return bool(np.any(getattr(data, "has_position", True)))
 
 
 class OrientationBlock(Block):
@@ -110,8 +125,7 @@ class OrientationBlock(Block):
     orientation = True
 
     def rows(self, data):
-        h = data.has_rotation
-        return ALL_ROWS if h.all() else np.flatnonzero(h)
+        return _mask_rows(data.has_rotation)
 
     def sigma(self, data):
         return data.sigma_r[self.rows(data)]

@@ -222,6 +222,8 @@ def register_frames(robot: Robot, data, *, estimate_tool=True, iterations=20):
         rpy = rpy_from_matrix(T[:3, :3])
         return np.array([T[0, 3], T[1, 3], T[2, 3], rpy[2], rpy[1], rpy[0]])
 
+    if not data.has_position.all():  # the rows that measured a point in the instrument's frame
+        data = data.subset(data.has_position)
     # the flange poses do not depend on the base and tool being registered: computed once,
     # and the frames iterate as numbers; one robot is made at the end
     flange = forward_kinematics(robot.with_frame("base", np.eye(4)).with_frame("tool", np.eye(4)), data.q)
@@ -360,7 +362,7 @@ def _registered_start(robot, data, blocks, candidates, register):
     """The starting model: the base (and tool point) from a closed-form registration of the
     measured points where that lowers the cost, else the given robot."""
     base_free = all(f"base.{k}" in candidates for k in ("x", "y", "z", "yaw", "pitch", "roll"))
-    if not (register and base_free and len(data) >= 3):
+    if not (register and base_free and int(np.sum(data.has_position)) >= 3):
         return robot, ""
     tool_free = all(f"tool.{k}" in candidates for k in ("x", "y", "z"))
     try:

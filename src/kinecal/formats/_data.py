@@ -7,7 +7,7 @@ import io
 import math
 import re
 import warnings
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -37,6 +37,13 @@ class Measurements:
     sigma_r : array, shape (M,), orientation standard deviation per axis (rad)
     rows : array, shape (M,), the data row of each measurement (1-based, after the header)
     source : str
+    has_position : array, shape (M,), bool: the row measured its point (marker 1); where not,
+        ``position`` is NaN (a touch row, a row where marker 1 was not seen)
+    markers : array, shape (M, K - 1, 3), markers 2..K of the measured body in the
+        measurement frame (m), NaN where a marker was not seen; shape (M, 0, 3) for one point
+    point, plane : arrays of int, shape (M,): the row's touch point / plane label as an index
+        into ``labels["point"]`` / ``labels["plane"]``, -1 where the row has none
+    labels : dict kind -> tuple of str, the labels in the file's order of first appearance
     """
 
     q: np.ndarray
@@ -49,6 +56,11 @@ class Measurements:
     source: str = "measurements"
     joint_names: tuple = ()
     meta: dict = field(default_factory=dict)
+    has_position: np.ndarray = None
+    markers: np.ndarray = None
+    point: np.ndarray = None
+    plane: np.ndarray = None
+    labels: dict = field(default_factory=dict)
 
     def __post_init__(self):
         q = np.atleast_2d(np.asarray(self.q, dtype=float))
@@ -56,6 +68,29 @@ class Measurements:
         p = np.asarray(self.position, dtype=float)
         if p.shape != (M, 3):
             raise InputError(f"{self.source}: positions must have shape ({M}, 3), got {p.shape}")
+        hp = np.ones(M, dtype=bool) if self.has_position is None else np.asarray(self.has_position, dtype=bool)
+        if hp.shape != (M,):
+            raise InputError(f"{self.source}: has_position must have shape ({M},), got {hp.shape}")
+        p = np.where(hp[:, None], p, np.nan)
+        mk = np.zeros((M, 0, 3)) if self.markers is None else np.asarray(self.markers, dtype=float)
+        if mk.ndim != 3 or mk.shape[0] != M or mk.shape[2] != 3:
+            raise InputError(f"{self.source}: markers must have shape ({M}, K - 1, 3), got {mk.shape}")
+        if np.isinf(mk).any():
+            raise InputError(f"{self.source}: row {int(np.argwhere(np.isinf(mk))[0, 0]) + 1}: markers not finite")
+        labels = {}
+        for kind in ("point", "plane"):
+            v = getattr(self, kind)
+            v = np.full(M, -1, dtype=np.int64) if v is None else np.asarray(v, dtype=np.int64)
+            names = tuple(self.labels.get(kind, ()))
+            if v.shape != (M,) or (len(v) and v.max() >= len(names)) or (len(v) and v.min() < -1):
+                raise InputError(f"{self.source}: {kind} labels must be indices into labels[{kind!r}]")
+            object.__setattr__(self, kind, v)
+            labels[kind] = names
+        object.__setattr__(self, "labels", labels)
+        for k, v in (("has_position", hp), ("markers", mk), ("point", self.point), ("plane", self.plane)):
+            v = np.array(v)
+            v.setflags(write=False)
+            object.__setattr__(self, k, v)
         rot = self.rotation
         has = self.has_rotation
         if rot is None:
@@ -66,7 +101,7 @@ class Measurements:
             if rot.shape != (M, 3, 3):
                 raise InputError(f"{self.source}: rotations must have shape ({M}, 3, 3), got {rot.shape}")
             has = np.ones(M, dtype=bool) if has is None else np.asarray(has, dtype=bool)
-        for name, arr in (("joints", q), ("positions", p), ("rotations", rot)):
+        for name, arr in (("joints", q), ("positions", p[hp]), ("rotations", rot)):
             if not np.all(np.isfinite(arr)):
                 bad = int(np.argwhere(~np.isfinite(arr.reshape(M, -1)))[0, 0])
                 raise InputError(f"{self.source}: row {bad + 1}: {name} not finite")
@@ -88,20 +123,26 @@ class Measurements:
     def n_rotation(self) -> int:
         return int(self.has_rotation.sum())
 
+    @property
+    def n_markers(self) -> int:
+        """K, the measured points per row: marker 1 (``position``) and ``markers``."""
+        return 1 + self.markers.shape[1]
+
     def subset(self, index) -> "Measurements":
         """The measurements at ``index`` (indices or a boolean mask)."""
         index = np.asarray(index)
         if index.dtype == bool:
             index = np.flatnonzero(index)
-        return Measurements(self.q[index], self.position[index], self.rotation[index],
-                            self.has_rotation[index], self.sigma_p[index], self.sigma_r[index],
-                            self.rows[index], self.source, self.joint_names, dict(self.meta))
+        return replace(self, **{k: getattr(self, k)[index] for k in _PER_ROW}, meta=dict(self.meta))
 
     def with_sigmas(self, sigma_p=None, sigma_r=None) -> "Measurements":
-        return Measurements(self.q, self.position, self.rotation, self.has_rotation,
-                            self.sigma_p if sigma_p is None else sigma_p,
-                            self.sigma_r if sigma_r is None else sigma_r,
-                            self.rows, self.source, self.joint_names, dict(self.meta))
+        return replace(self, sigma_p=self.sigma_p if sigma_p is None else sigma_p,
+                       sigma_r=self.sigma_r if sigma_r is None else sigma_r, meta=dict(self.meta))
+
+
+# the per-row arrays of a Measurements (first axis M)
+_PER_ROW = ("q", "position", "rotation", "has_rotation", "sigma_p", "sigma_r", "rows",
+            "has_position", "markers", "point", "plane")
 
 
 _UNIT_RE = re.compile(r"^(?P<name>.*?)\s*[\(\[](?P<unit>[^\)\]]*)[\)\]]\s*$")
