@@ -144,17 +144,24 @@ SOLVER_FUNCTIONS = {"_solve", "_least_squares", "_flag_rows", "_covariance", "_s
 KIND_ATTRIBUTES = {"position", "rotation", "has_rotation", "n_rotation", "sigma_p", "sigma_r"}
 
 
-def test_the_solver_knows_no_kind_of_measurement_by_name():
-    """The solver reads measurements only through their blocks: no attribute of a kind
-    (positions, rotations, their sigmas) and no block class by name in its functions."""
-    tree = ast.parse((SRC / "calibration" / "_identify.py").read_text())
+def _kind_names(path, only=None):
     found = []
-    for node in ast.walk(tree):
-        if isinstance(node, (ast.FunctionDef, ast.ClassDef)) and (node.name in SOLVER_FUNCTIONS
-                                                                 or node.name == "_Problem"):
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, (ast.FunctionDef, ast.ClassDef)) and (only is None or node.name in only):
             for sub in ast.walk(node):
                 if isinstance(sub, ast.Attribute) and sub.attr in KIND_ATTRIBUTES:
-                    found.append(f"{node.name}: .{sub.attr} (line {sub.lineno})")
-                if isinstance(sub, ast.Name) and sub.id.endswith("Block"):
-                    found.append(f"{node.name}: {sub.id} (line {sub.lineno})")
-    assert not found, "the solver names a kind of measurement: " + "; ".join(found)
+                    found.append(f"{path.name}: {node.name}: .{sub.attr} (line {sub.lineno})")
+                if isinstance(sub, ast.Name) and sub.id.endswith("Block") and sub.id != "Block":
+                    found.append(f"{path.name}: {node.name}: {sub.id} (line {sub.lineno})")
+    return found
+
+
+def test_the_solver_and_the_identifiability_know_no_kind_of_measurement_by_name():
+    """The solver, the identifiability (with the excitation report) and the outlier test read
+    measurements only through their blocks: no attribute of a kind (positions, rotations,
+    their sigmas) and no block class by name in their functions. (The closed-form
+    registration, a start for measured points, is the one place in _identify that reads
+    them.)"""
+    found = (_kind_names(SRC / "calibration" / "_identify.py", SOLVER_FUNCTIONS | {"_Problem", "flag_outliers"})
+             + _kind_names(SRC / "calibration" / "_identifiability.py"))
+    assert not found, "names a kind of measurement: " + "; ".join(found)

@@ -23,6 +23,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
+from ..formats._data import Measurements
 from ..model._kinematics import forward_kinematics, identification_jacobian
 from ..model._model import Robot
 from ..model._transforms import left_jacobian_inverse, rotvec_from_matrix
@@ -148,6 +149,22 @@ BLOCK_KINDS: list = [PointBlock, OrientationBlock]
 def blocks_for(data: Any) -> tuple:
     """The residual blocks of ``data``: one per kind of measurement it holds."""
     return tuple(k() for k in BLOCK_KINDS if getattr(k, "present", lambda d: True)(data))
+
+
+def reference_measurements(robot: Robot, q: np.ndarray, data: Any) -> Measurements:
+    """What the excitation report compares the data with: measurements of the robot at the
+    well-spread poses ``q`` by an instrument (the measured point, and the frame where the
+    data measure frames), at the data's median sigmas. The parameters such data identify and
+    the data do not are lost to the poses, unless a block declares them unseen or they
+    depend on a block's own unknowns."""
+    T = forward_kinematics(robot, q)
+    return Measurements(q, T[:, :3, 3], T[:, :3, :3] if data.n_rotation else None, None,
+                        float(np.median(data.sigma_p)), float(np.median(data.sigma_r)), source="reference")
+
+
+def reference_key(data: Any) -> tuple:
+    """What of ``data`` :func:`reference_measurements` depends on besides the robot."""
+    return bool(data.n_rotation), float(np.median(data.sigma_p)), float(np.median(data.sigma_r))
 
 
 def n_rows(block: Block, data: Any) -> int:

@@ -1,12 +1,8 @@
 """Residuals, their Jacobian, and what they can identify.
 
-Weighted residuals, one block per measurement type (docs/conventions.md)::
-
-    r_p = (p_model(q) - p_measured) / sigma_p                 shape (M, 3)
-    r_R = log(R_model(q) R_measured^T) / sigma_r               shape (K, 3), K full-pose rows
-
-and the Jacobian of ``r`` by the parameters ``x``: the identification Jacobian's position
-rows, and ``J_l^{-1}(r_R)`` times its orientation rows (exact, not only at r = 0). The
+Weighted residuals, one residual block per kind of measurement (:mod:`._blocks`;
+docs/conventions.md), stacked, and their Jacobian by the unknowns (the robot's parameters,
+then the blocks' own), computed in chunks of rows where the data are large. The
 identifiable subset of the free parameters follows from that Jacobian; the excitation report
 says why data lose parameters that well-spread poses would identify.
 """
@@ -19,12 +15,10 @@ from typing import Any, Sequence
 import numpy as np
 
 from .._errors import InputError
-from ..formats._data import Measurements
 from ..formats._validate import CONSTANT_JOINT, _plural
-from ..model._kinematics import forward_kinematics
 from ..model._model import Convention, Robot
 from ._blocks import (Block, block_residuals, blocks_for, n_equations, n_rows, own_names, own_start,
-                      parameter_names, row_errors_by_unit, row_sums)
+                      parameter_names, reference_key, reference_measurements, row_errors_by_unit, row_sums)
 from ._blockwise import data_blocks, gram_update, triangular_update
 from ._simulate import random_configurations
 
@@ -333,11 +327,7 @@ def excitation_report(robot, data, candidates, ident, blocks=None):
                          "calibrate (the fit would be exact and say nothing)")
 
     def reference(qr):
-        T = forward_kinematics(robot, qr)
-        rot = T[:, :3, :3] if data.n_rotation else None
-        ref = Measurements(qr, T[:, :3, 3], rot, None, float(np.median(data.sigma_p)),
-                           float(np.median(data.sigma_r)), source="reference")
-        return set(identifiability(robot, ref, candidates).identified)
+        return set(identifiability(robot, reference_measurements(robot, qr, data), candidates).identified)
 
     mine = set(robot.param_names)
     candidates = [n for n in candidates if n in mine]  # the robot's: what poses show
@@ -346,8 +336,7 @@ def excitation_report(robot, data, candidates, ident, blocks=None):
     # the same nominal model and candidates give the same reference (cross-validation folds,
     # repeated fits): computed once
     key = (tuple((e.name, e.motion, e.axis, e.joint) for e in robot.elements), robot.params.tobytes(),
-           robot.limits.tobytes(), tuple(candidates),
-           bool(data.n_rotation), float(np.median(data.sigma_p)), float(np.median(data.sigma_r)))
+           robot.limits.tobytes(), tuple(candidates), reference_key(data))
     structural = _REFERENCE_CACHE.get(key)
     if structural is None:
         structural = reference(qr)

@@ -1,12 +1,10 @@
-"""Identification: residuals, identifiability, Levenberg-Marquardt and Gauss-Newton.
+"""Identification: Levenberg-Marquardt and Gauss-Newton on the residual blocks.
 
-Weighted residuals, one block per measurement type (docs/conventions.md)::
-
-    r_p = (p_model(q) - p_measured) / sigma_p                 shape (M, 3)
-    r_R = log(R_model(q) R_measured^T) / sigma_r               shape (K, 3), K full-pose rows
-
-and the Jacobian of ``r`` by the parameters ``x``: the identification Jacobian's position
-rows, and ``J_l^{-1}(r_R)`` times its orientation rows (exact, not only at r = 0).
+The unknowns are the robot's parameters and the residual blocks' own
+(:mod:`kinecal.calibration._blocks`: the measured point ``r_p = (p_model(q) - p_measured) /
+sigma_p``, the measured orientation ``r_R = log(R_model(q) R_measured^T) / sigma_r``, and
+whatever kinds are added); the solver, the outlier test and the covariance read the blocks
+only through their interface (docs/conventions.md, docs/architecture.md).
 """
 
 from __future__ import annotations
