@@ -17,8 +17,12 @@ from kinecal.formats._data import write_measurements
 SEED = 17
 ROWS = 50_000  # a calibration of many seconds: the signal surely lands before it ends
 
+# The child acts on Ctrl-C as from a terminal even when the suite runs as a background job
+# (a shell starts those with SIGINT ignored, and a child inherits that: kinecal then rightly
+# ignores Ctrl-C too, which is not what is tested here)
 CHILD = """
-import sys
+import signal, sys
+signal.signal(signal.SIGINT, signal.default_int_handler)
 import kinecal.cli._cli, kinecal.cli._cmd_core, kinecal.calibration._identify, kinecal.formats._data, scipy.optimize  # imports done
 print("ready", file=sys.stderr, flush=True)
 sys.exit(kinecal.cli._cli.main(sys.argv[1:]))

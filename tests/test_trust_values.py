@@ -255,13 +255,19 @@ def test_kabsch_of_non_finite_points_raises_instead_of_hanging(tmp_path):
     assert done.returncode == 0 and done.stdout.startswith("raised kabsch: the points are not finite"), done
 
 
+# a background job's children start with SIGINT ignored (the shell's doing): the child acts
+# on Ctrl-C as from a terminal, whatever runs the suite
+SIGINT_AS_FROM_A_TERMINAL = "import signal\nsignal.signal(signal.SIGINT, signal.default_int_handler)\n"
+
+
 @pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT], ids=["SIGTERM", "SIGINT"])
 def test_a_long_plan_is_interruptible(tmp_path, sig):
     """Another long computation than calibrate (tests/test_interrupt.py): `plan` of 10,000
     candidates ends within seconds of the signal, its earlier output kept."""
     out = tmp_path / "poses.csv"
     out.write_text(OLD)
-    child = subprocess.Popen([sys.executable, "-c", "import sys, kinecal.cli._cli, kinecal.plan._plan, scipy.optimize\n"
+    child = subprocess.Popen([sys.executable, "-c", SIGINT_AS_FROM_A_TERMINAL +
+                              "import sys, kinecal.cli._cli, kinecal.plan._plan, scipy.optimize\n"
                               "print('ready', file=sys.stderr, flush=True)\nsys.exit(kinecal.cli._cli.main(sys.argv[1:]))",
                               "plan", "--robot", "ur5", "--poses", "100", "--seed", "1", "--out", str(out)],
                              cwd=tmp_path, stderr=subprocess.PIPE, text=True)
