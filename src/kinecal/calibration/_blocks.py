@@ -236,7 +236,8 @@ def block_residuals(robot: Robot, data: Any, blocks: Sequence[Block] | None = No
                                         columns=None if columns is None else rcols)
     else:
         T = forward_kinematics(robot, data.q)
-    rs, Js = [], ([] if jacobian else None)
+    rs: list = []
+    Js: list = []
     off = 0
     for b in blocks:
         u = own[off:off + len(b.names)]
@@ -254,7 +255,7 @@ def block_residuals(robot: Robot, data: Any, blocks: Sequence[Block] | None = No
                     Jb[:, :, opos[mine]] = du[:, :, ocols[mine] - off]
             Js.append((Jb / s[:, :, None]).reshape(n * b.dim, c))
         off += len(b.names)
-    return rs, Js
+    return rs, (Js if jacobian else None)
 
 
 def row_sums(rs: Sequence[np.ndarray], data: Any, blocks: Sequence[Block]) -> tuple:

@@ -27,6 +27,9 @@ class _Rows:
     whatever the residual blocks read), sliced, and the rest as it is; no copy and no
     validation (the rows were validated as part of the whole)."""
 
+    q: np.ndarray
+    has_rotation: np.ndarray
+
     def __init__(self, data, sl):
         M = len(data)
         for k, v in vars(data).items():
@@ -78,7 +81,7 @@ def triangular_update(R, A, chunk=None):
     parts = [] if R is None else [R]
     m = A.shape[0] // chunk
     if m > 1:
-        parts.append(np.linalg.qr(A[:m * chunk].reshape(m, chunk, c), mode="r").reshape(-1, c))
+        parts.append(np.asarray(np.linalg.qr(A[:m * chunk].reshape(m, chunk, c), mode="r")).reshape(-1, c))
         A = A[m * chunk:]
     parts.append(A)
     return np.linalg.qr(parts[0] if len(parts) == 1 else np.vstack(parts), mode="r")

@@ -233,7 +233,9 @@ def identifiability(robot: Robot, data: Any, free: Sequence[str] | None = None, 
     # column_i = Q[:k].T @ Rg[:k, i], Rg upper triangular (a QR factorisation, built as we go)
     Q = np.empty((len(order), J.shape[0]))
     Rg = np.zeros((len(order), len(order)))
-    chosen, held, deps = [], {}, {}
+    chosen: list = []
+    held: dict = {}
+    deps: dict = {}
     for n in order:
         if norms[n] <= 1e-12 * scale:
             held[n] = "no effect on the measurements"
@@ -350,7 +352,7 @@ def excitation_report(robot, data, candidates, ident, blocks=None):
     reasons = {n: unseen[n] for n in candidates if n in unseen and n not in ident.identified}
     lost = [n for n in candidates if n in structural and n not in ident.identified and n not in unseen
             and not own.intersection(ident.partners.get(n, ()))]
-    warns = []
+    warns: list = []
     if not lost:
         return warns, reasons
     span = np.ptp(q, axis=0)

@@ -12,6 +12,7 @@ from __future__ import annotations
 import time
 import warnings as _warnings
 from dataclasses import dataclass, field, replace
+from typing import Sequence
 
 import numpy as np
 
@@ -24,7 +25,8 @@ from ._prediction import predicted_workspace_error
 from ..model._model import FRAME_PARAMS, Robot
 from ..model._transforms import kabsch, rpy_from_matrix
 from ..formats._validate import CONSTANT_JOINT, check_finite_errors, check_fit, check_improvement
-from ._blocks import blocks_for, n_equations, n_rows, own_names, own_start, parameter_names
+from ..formats._data import Measurements
+from ._blocks import Block, blocks_for, n_equations, n_rows, own_names, own_start, parameter_names
 from ._identifiability import (DEPENDENCY_TOL, ILL_CONDITIONED, WEAK_DIRECTION, Identifiability,  # noqa: F401 (re-exported)
                                preference_order, _column_factor,
                                _gram, _row_norms, _triangular_factor, excitation_report,
@@ -104,21 +106,21 @@ class CalibrationResult:
     notes: tuple = ()  # how the fit was reached, worth knowing but not a warning
     _predicted: dict = field(default_factory=dict, repr=False)  # predicted_workspace's results
     elapsed_s: float = 0.0
-    used_rows: np.ndarray = None
+    used_rows: np.ndarray | None = None
     dof: int = 0  # residual degrees of freedom: equations minus identified parameters
     held_joints: dict = field(default_factory=dict)  # joint index -> the one value it had in the data
     block_params: dict = field(default_factory=dict)  # the residual blocks' own unknowns: name -> value (SI)
     block_std_errors: dict = field(default_factory=dict)  # ... and their standard errors
     block_unidentifiable: dict = field(default_factory=dict)  # ... those held, name -> why
 
-    def intervals(self, level=0.95) -> dict:
+    def intervals(self, level: float = 0.95) -> dict:
         """Half-widths of the ``level`` confidence intervals of the identified parameters
         (SI): ``t_{dof}`` quantile times the standard error. With the scale estimated from
         ``dof`` residual degrees of freedom, Student's t, not the normal, is the right law."""
         return {n: student_t(level, self.dof) * se for n, se in self.std_errors.items()}
 
     @property
-    def rms_mm(self):
+    def rms_mm(self) -> float:
         e = self.errors_after[self.used_rows] if self.used_rows is not None else self.errors_after
         return float(np.sqrt(np.mean(e ** 2)) * 1e3)
 
@@ -143,7 +145,7 @@ class CalibrationResult:
         lines.append("  (full data: .robot, .std_errors, .covariance, .correlation, .errors_after, ...; .summary())")
         return "\n".join(lines)
 
-    def predicted_workspace(self, n=1000, seed=0) -> dict:
+    def predicted_workspace(self, n: int = 1000, seed: int = 0) -> dict:
         """Predicted position uncertainty of the calibrated model over its workspace: the
         covariance carried to ``n`` configurations drawn within the joint limits (``seed``),
         in the measurement noise that the residuals show (see docs/conventions.md)."""
@@ -207,7 +209,8 @@ def equations_warning(n_eq, p, per_pose):
 
 
 # -- registration ------------------------------------------------------------------------------
-def register_frames(robot: Robot, data, *, estimate_tool=True, iterations=20):
+def register_frames(robot: Robot, data: Measurements, *, estimate_tool: bool = True,
+                    iterations: int = 20) -> Robot:
     """Closed-form start for the base (and tool point): Kabsch against the model's points,
     alternated with the linear least squares for the tool point.
 
@@ -296,10 +299,11 @@ def flag_outliers(r, data, sigma, p_quantile=0.9999, blocks=None):
     return np.flatnonzero(d2 / sigma ** 2 > lim)
 
 
-def calibrate(robot: Robot, data, *, fix=(), free=None, method="lm", loss="linear",
-              prior_sigma_length=None, prior_sigma_angle=None, register=True,
-              drop_outliers=False, max_iterations=200, outlier_quantile=0.9999,
-              blocks=None) -> CalibrationResult:
+def calibrate(robot: Robot, data: Measurements, *, fix: Sequence[str] = (), free: Sequence[str] | None = None,
+              method: str = "lm", loss: str = "linear", prior_sigma_length: float | None = None,
+              prior_sigma_angle: float | None = None, register: bool = True, drop_outliers: bool = False,
+              max_iterations: int = 200, outlier_quantile: float = 0.9999,
+              blocks: Sequence[Block] | None = None) -> CalibrationResult:
     """Identify a robot's parameters from measurements.
 
     Parameters

@@ -5,14 +5,16 @@ from __future__ import annotations
 import csv
 import io
 import math
+import os
 import re
 import warnings
 from dataclasses import dataclass, field, replace
+from typing import Any, Mapping, Sequence
 
 import numpy as np
 
 from .._errors import InputError
-from ..model._model import JointType, _suggest
+from ..model._model import JointType, Robot, _suggest
 from ..model._transforms import matrix_from_rotvec, rotvec_from_matrix
 from ._validate import column_numbers, magnitude_limit, measurement_warnings, warn
 from ._io import read_text, write_atomic
@@ -48,18 +50,20 @@ class Measurements:
 
     q: np.ndarray
     position: np.ndarray
-    rotation: np.ndarray = None
-    has_rotation: np.ndarray = None
-    sigma_p: np.ndarray = None
-    sigma_r: np.ndarray = None
-    rows: np.ndarray = None
+    # the optional fields take array-likes (or None for their defaults); arrays of the
+    # shapes above once made
+    rotation: Any = None
+    has_rotation: Any = None
+    sigma_p: Any = None
+    sigma_r: Any = None
+    rows: Any = None
     source: str = "measurements"
     joint_names: tuple = ()
     meta: dict = field(default_factory=dict)
-    has_position: np.ndarray = None
-    markers: np.ndarray = None
-    point: np.ndarray = None
-    plane: np.ndarray = None
+    has_position: Any = None
+    markers: Any = None
+    point: Any = None
+    plane: Any = None
     labels: dict = field(default_factory=dict)
 
     def __post_init__(self):
@@ -116,7 +120,7 @@ class Measurements:
             v.setflags(write=False)
             object.__setattr__(self, k, v)
 
-    def __len__(self):
+    def __len__(self) -> int:
         return self.q.shape[0]
 
     @property
@@ -128,14 +132,14 @@ class Measurements:
         """K, the measured points per row: marker 1 (``position``) and ``markers``."""
         return 1 + self.markers.shape[1]
 
-    def subset(self, index) -> "Measurements":
+    def subset(self, index: Any) -> "Measurements":
         """The measurements at ``index`` (indices or a boolean mask)."""
         index = np.asarray(index)
         if index.dtype == bool:
             index = np.flatnonzero(index)
         return replace(self, **{k: getattr(self, k)[index] for k in _PER_ROW}, meta=dict(self.meta))
 
-    def with_sigmas(self, sigma_p=None, sigma_r=None) -> "Measurements":
+    def with_sigmas(self, sigma_p: Any = None, sigma_r: Any = None) -> "Measurements":
         return replace(self, sigma_p=self.sigma_p if sigma_p is None else sigma_p,
                        sigma_r=self.sigma_r if sigma_r is None else sigma_r, meta=dict(self.meta))
 
@@ -195,7 +199,7 @@ def _read_table(path, text, fast=True):
     body = []
     if all(_looks_numeric(h) for h in header):
         named = [comment[1][0].lstrip()[1:].strip()] + comment[1][1:] if comment else []
-        if len(named) == len(header) > 1 and not any(_looks_numeric(c) for c in named):
+        if comment and len(named) == len(header) > 1 and not any(_looks_numeric(c) for c in named):
             # numpy.savetxt's header, "# q1,q2,...": the last comment names the columns (as
             # numpy.genfromtxt(names=True) reads it), the first row of numbers is data
             body.append((hl, header))
@@ -407,8 +411,9 @@ def _check_distinct(t, used):
         raise InputError(f"{t.path}: line {t.header_line}: column {t.header[dup].strip()!r} is mapped to two quantities")
 
 
-def read_measurements(path, robot, *, length_unit="m", joint_unit="rad", columns=None,
-                      text=None) -> Measurements:
+def read_measurements(path: str | os.PathLike, robot: Robot, *, length_unit: str = "m",
+                      joint_unit: str = "rad", columns: Mapping[str, str] | None = None,
+                      text: str | None = None) -> Measurements:
     """Measurements from a CSV file (INTERFACE.md), validated.
 
     Parameters
@@ -472,7 +477,8 @@ def read_measurements(path, robot, *, length_unit="m", joint_unit="rad", columns
                         tuple(robot.joint_names), meta)
 
 
-def write_measurements(path, data: Measurements, joint_names=None, extra=None) -> None:
+def write_measurements(path: str | os.PathLike, data: Measurements, joint_names: Sequence[str] | None = None,
+                       extra: Mapping[str, Any] | None = None) -> None:
     """Write measurements as CSV in SI units (``q..., x, y, z[, rx, ry, rz]``), atomically."""
     names = list(joint_names or data.joint_names or [f"q{i + 1}" for i in range(data.q.shape[1])])
     cols = names + ["x", "y", "z"]
