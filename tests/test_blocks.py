@@ -15,6 +15,7 @@ import pytest
 import kinecal
 from kinecal.calibration import Block, OrientationBlock, PointBlock, block_residuals, blocks_for, parameter_names
 from kinecal.formats import Measurements
+from kinecal.report import render_report
 
 SRC = pathlib.Path(kinecal.__file__).parent
 
@@ -165,3 +166,22 @@ def test_the_solver_and_the_identifiability_know_no_kind_of_measurement_by_name(
     found = (_kind_names(SRC / "calibration" / "_identify.py", SOLVER_FUNCTIONS | {"_Problem", "flag_outliers"})
              + _kind_names(SRC / "calibration" / "_identifiability.py"))
     assert not found, "names a kind of measurement: " + "; ".join(found)
+
+
+def test_the_report_lists_each_kind_and_the_unknowns_of_the_measurements():
+    nominal = kinecal.load_robot("ur5")
+    real = kinecal.calibration.random_robot(nominal, np.random.default_rng(9))
+    clean = _data(real, n=40, seed=14, orientation=False)
+    data = Measurements(clean.q, clean.position + np.array([1e-3, 2e-3, 0.0]), sigma_p=1e-4, source="shifted")
+    res = kinecal.calibrate(nominal, data, blocks=(OffsetPoint(),), register=False)
+    html = render_report(res, data=data)
+    assert 'id="kinds"' in html and "shifted position" in html
+    for n in OffsetPoint.names:
+        assert f"<td>{n}</td>" in html
+    # a file of measured points only: no such section (nothing to add to the summary)
+    plain = kinecal.calibrate(nominal, clean)
+    assert 'id="kinds"' not in render_report(plain, data=clean)
+    # full poses: two kinds, each with its errors
+    poses = _data(real, n=40, seed=15)
+    html = render_report(kinecal.calibrate(nominal, poses), data=poses)
+    assert 'id="kinds"' in html and "<td>position</td>" in html and "<td>orientation</td>" in html

@@ -42,6 +42,7 @@ class Block:
     orientation : bool, whether :meth:`errors` reads the orientation rows of the
         identification Jacobian
     names : tuple of str, the block's own unknowns (none for a measured point)
+    angles : tuple of str, those of ``names`` that are angles (rad); the others are lengths (m)
     """
 
     kind: str = "measurement"
@@ -49,6 +50,7 @@ class Block:
     dim: int = 3
     orientation: bool = False
     names: tuple = ()
+    angles: tuple = ()
 
     def rows(self, data: Any) -> slice | np.ndarray:
         """The rows of ``data`` the block covers: a slice or indices, in order."""
@@ -282,23 +284,38 @@ def _add(acc, rows, values):
         np.add.at(acc, rows, values)
 
 
+def block_errors(robot: Robot, data: Any, blocks: Sequence[Block] | None = None,
+                 own: np.ndarray | None = None) -> list:
+    """Each block's unweighted error norm per covered row (the measured point's distance, the
+    orientation's angle, ...), in the block's unit.
+
+    Returns
+    -------
+    list of (rows, norms), one per block: ``rows`` as :meth:`Block.rows` gives them,
+    ``norms`` of shape (n_b,)
+    """
+    blocks = blocks_for(data) if blocks is None else blocks
+    own = own_start(robot, data, blocks) if own is None else own
+    T = forward_kinematics(robot, data.q)
+    out, off = [], 0
+    for b in blocks:
+        e = b.errors(data, T, None, own[off:off + len(b.names)], False)[0]
+        off += len(b.names)
+        out.append((b.rows(data), np.sqrt(np.sum(e ** 2, axis=1))))
+    return out
+
+
 def row_errors_by_unit(robot: Robot, data: Any, blocks: Sequence[Block] | None = None,
                        own: np.ndarray | None = None) -> dict:
     """Unweighted errors per data row: for each unit (``"m"``, ``"rad"``), the root mean
     square over the blocks of that unit that cover the row of each block's error norm
-    (the measured point's distance, the orientation's angle); NaN where no block of the unit
-    covers the row."""
+    (:func:`block_errors`); NaN where no block of the unit covers the row."""
     blocks = blocks_for(data) if blocks is None else blocks
-    own = own_start(robot, data, blocks) if own is None else own
-    T = forward_kinematics(robot, data.q)
     sums: dict = {}
-    off = 0
-    for b in blocks:
-        e = b.errors(data, T, None, own[off:off + len(b.names)], False)[0]
-        off += len(b.names)
+    for b, (rows, norms) in zip(blocks, block_errors(robot, data, blocks, own)):
         s, k = sums.setdefault(b.unit, (np.zeros(len(data)), np.zeros(len(data))))
-        _add(s, b.rows(data), np.sum(e ** 2, axis=1))
-        _add(k, b.rows(data), 1.0)
+        _add(s, rows, norms ** 2)
+        _add(k, rows, 1.0)
     out = {}
     for unit, (s, k) in sums.items():
         with np.errstate(invalid="ignore", divide="ignore"):

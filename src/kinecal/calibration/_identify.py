@@ -112,6 +112,7 @@ class CalibrationResult:
     block_params: dict = field(default_factory=dict)  # the residual blocks' own unknowns: name -> value (SI)
     block_std_errors: dict = field(default_factory=dict)  # ... and their standard errors
     block_unidentifiable: dict = field(default_factory=dict)  # ... those held, name -> why
+    blocks: tuple = ()  # the residual blocks fitted
 
     def intervals(self, level: float = 0.95) -> dict:
         """Half-widths of the ``level`` confidence intervals of the identified parameters
@@ -347,8 +348,8 @@ def calibrate(robot: Robot, data: Measurements, *, fix: Sequence[str] = (), free
     own = np.array([result.own[n] for n in own_names(blocks)])
     ea, aa = row_errors(calibrated, data, blocks, own)
     check_improvement(data, eb, ea, ab, aa, result.used_rows, method)  # worse is no calibration
-    return _result(result, robot, data, held_given, (eb, ab, ea, aa), method, loss, drop_outliers,
-                   registration, time.perf_counter() - t0)
+    return replace(_result(result, robot, data, held_given, (eb, ab, ea, aa), method, loss, drop_outliers,
+                           registration, time.perf_counter() - t0), blocks=blocks)
 
 
 def _check_options(method, loss):

@@ -3,5 +3,5 @@
 from .._lazy import lazy_exports
 
 __getattr__, __dir__, __all__ = lazy_exports(__name__, {
-    '._report': ('write_report',),
+    '._report': ('render_report', 'write_report'),
 })

@@ -25,6 +25,7 @@ from .._errors import InputError
 from ..formats._io import sha256_file, write_atomic
 from ..model._model import Convention, dh_rows
 from ..formats._validate import warn
+from ..calibration._blocks import block_errors, blocks_for, own_names, own_start
 from ..calibration._trust import cv_text, predicted_text, sigma_line, verdict
 from . import _plot
 from ._numbers import HIGH_CORRELATION, axis_residuals, correlated_pairs, error_stats, pose_errors
@@ -420,6 +421,40 @@ table.files code{word-break:break-all}
 """
 
 
+def _kinds_section(result, data):
+    """Each kind of measurement (residual block) the fit used, its errors before and after,
+    and the unknowns of the measurements themselves (the places a probe touched, the offsets
+    of markers) with their standard errors: shown where the data hold more than measured
+    points."""
+    blocks = tuple(result.blocks) or (blocks_for(data) if data is not None else ())
+    if data is None or (len(blocks) <= 1 and not result.block_params):
+        return ""
+    names = own_names(blocks)
+    start = own_start(result.nominal, data, blocks)
+    own = np.array([result.block_params.get(n, v) for n, v in zip(names, start)])
+    before = block_errors(result.nominal, data, blocks, start)
+    after = block_errors(result.robot, data, blocks, own)
+    rows = []
+    for b, (_, eb), (_, ea) in zip(blocks, before, after):
+        scale, unit = (MM, "mm") if b.unit == "m" else (DEG, "deg")
+        sb, sa = error_stats(eb), error_stats(ea)
+        rows.append([_e(b.kind), str(sa["n"]), unit, _num(sb["rms"] * scale), _num(sa["rms"] * scale),
+                     _num(sa["max"] * scale)])
+    html = _table(["kind of measurement", "rows", "unit", "before rms", "after rms", "after max"], rows,
+                  "numbers kinds")
+    if names:
+        angles = {n for b in blocks for n in b.angles}
+        prow = []
+        for n, v in zip(names, own):
+            scale, unit = (DEG, "deg") if n in angles else (MM, "mm")
+            se = result.block_std_errors.get(n)
+            held = result.block_unidentifiable.get(n)
+            prow.append([_e(n), _num(v * scale), unit, "held: " + _e(held) if held else _num(se * scale)])
+        html += ("<p>Unknowns of the measurements, fitted with the robot's parameters:</p>"
+                 + _table(["unknown", "value", "unit", "standard error"], prow, "numbers unknowns"))
+    return f'<section id="kinds"><h2>Kinds of measurement</h2>{html}</section>'
+
+
 def render_report(result, *, holdout=None, data=None, provenance=None, cv=None) -> str:
     """The report's HTML text (see :func:`write_report`)."""
     robot = result.robot
@@ -437,7 +472,7 @@ def render_report(result, *, holdout=None, data=None, provenance=None, cv=None) 
             f'<p class="sub">{n} fit poses{held}; {len(result.identified)} of {len(robot.param_names)} '
             f'parameters identified. Lengths in mm, angles in degrees.</p>',
             _verdict_section(result, cv), _warning_section(result, notes),
-            _summary_section(result, errs, holdout, data, cv),
+            _summary_section(result, errs, holdout, data, cv), _kinds_section(result, data),
             _picture_section(pics, notes), _parameter_section(result), _dh_section(result),
             _residual_section(result, data, holdout), _identifiability_section(result),
             _outlier_section(result, data, errs), _provenance_section(result, data, holdout, provenance)]
