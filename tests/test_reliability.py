@@ -312,10 +312,12 @@ def test_every_output_goes_through_write_atomic():
     pattern = re.compile(r"open\([^)]*['\"][wax]b?\+?['\"]|\.write_text\(|\.write_bytes\(|np\.save|"
                          r"savefig\((?!buf)|json\.dump\((?![^)]*sys\.stdout)|os\.rename\(|shutil\.(copy|move)")
     offenders = []
-    for p in sorted((ROOT / "src" / "kinecal").glob("*.py")):
+    modules = sorted((ROOT / "src" / "kinecal").rglob("*.py"))  # every layer's modules
+    assert len(modules) > 40, modules  # the scan reaches into the subpackages
+    for p in modules:
         if p.name == "_io.py":
             continue
         for i, line in enumerate(p.read_text().splitlines(), start=1):
             if pattern.search(line) and not line.lstrip().startswith("#"):
-                offenders.append(f"{p.name}:{i}: {line.strip()}")
+                offenders.append(f"{p.relative_to(ROOT)}:{i}: {line.strip()}")
     assert offenders == []

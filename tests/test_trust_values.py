@@ -257,7 +257,7 @@ def test_kabsch_of_non_finite_points_raises_instead_of_hanging(tmp_path):
 
 @pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT], ids=["SIGTERM", "SIGINT"])
 def test_a_long_plan_is_interruptible(tmp_path, sig):
-    """Another long computation than calibrate (tests/test_interrupt.py): `plan` of 10,000
+    """Another long computation than calibrate (tests/cli/test_interrupt.py): `plan` of 10,000
     candidates ends within seconds of the signal, its earlier output kept."""
     out = tmp_path / "poses.csv"
     out.write_text(OLD)
@@ -303,20 +303,22 @@ def test_real_data_tests_fail_without_the_shared_folder(tmp_path):
     missing = tmp_path / "no-shared"
     env = dict(os.environ, KINECAL_SHARED=str(missing))
     done = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider",
-                           "tests/test_kinematics.py", "-k", "ur_builtins_match_ur_description"],
+                           "tests/model/test_kinematics.py", "-k", "ur_builtins_match_ur_description"],
                           cwd=ROOT, env=env, capture_output=True, text=True, timeout=300)
     assert done.returncode != 0, done.stdout
     assert f"shared real data not found at {missing / 'data' / 'real'}" in done.stdout
-    assert "ERROR tests/test_kinematics.py::test_ur_builtins_match" in done.stdout
+    assert "ERROR tests/model/test_kinematics.py::test_ur_builtins_match" in done.stdout
     assert "skipped" not in done.stdout and "passed" not in done.stdout
 
 
 def test_no_test_skips_for_missing_data():
     """Only the optional Pinocchio extra may skip a test."""
     offenders = []
-    for p in sorted((ROOT / "tests").glob("*.py")):
+    files = sorted((ROOT / "tests").rglob("*.py"))  # the layers' folders too
+    assert any(p.parent.name == "model" for p in files), files
+    for p in files:
         for i, line in enumerate(p.read_text().splitlines(), start=1):
             if re.search(r"pytest\.skip\(|mark\.skip(if)?\b|importorskip", line) and "pinocchio" not in line \
                     and p.name != "test_trust_values.py":
-                offenders.append(f"{p.name}:{i}: {line.strip()}")
+                offenders.append(f"{p.relative_to(ROOT)}:{i}: {line.strip()}")
     assert offenders == []

@@ -4,7 +4,7 @@ Each kernel is a plain Python function of arrays, written with scalar loops, tha
 compiles (``njit(cache=True)``: compiled once per machine, then loaded from numba's on-disk
 cache) the first time it is needed. Where numba is not installed, or ``KINECAL_KERNEL=numpy``
 is set, :func:`kernels` returns ``None`` and ``_kinematics`` runs its vectorised numpy path,
-which gives the same numbers to 1e-12 (``tests/test_kernels.py``).
+which gives the same numbers to 1e-12 (``tests/model/test_kernels.py``).
 
 Which path runs is decided once per process, never by the size or the history of a call
 (so a computation repeated in one process gives the same bits): ``KINECAL_KERNEL=numba`` or

@@ -16,7 +16,7 @@ from kinecal.plan import _plan as P
 from kinecal.cli._cli import main
 from kinecal.model._transforms import rotvec_from_matrix
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def _bench():

@@ -343,7 +343,7 @@ def test_installed_script(tmp_path):
 
 
 # -- the README's tutorial is true --------------------------------------------------------------
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 README = ROOT / "README.md"
 
 
@@ -408,7 +408,7 @@ def test_readme_tutorial_output_is_what_the_commands_print(capsys, tmp_path, mon
 # -- docs/cli.md names every command and option, and no option that does not exist ---------------
 def test_cli_docs_match_the_parser():
     import re
-    docs = (Path(__file__).resolve().parents[1] / "docs" / "cli.md").read_text()
+    docs = (Path(__file__).resolve().parents[2] / "docs" / "cli.md").read_text()
     parser = build_parser()
     sub = next(a for a in parser._actions if a.__class__.__name__ == "_SubParsersAction")
     sections = dict(re.findall(r"^## `kinecal ([a-z-]+)`\n(.*?)(?=^## |\Z)", docs, re.S | re.M))

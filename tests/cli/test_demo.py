@@ -102,7 +102,7 @@ def test_readme_quotes_the_default_demo(default_demo):
     from pathlib import Path
     _, out = default_demo
     s = json.loads((out / "summary.json").read_text())
-    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+    readme = (Path(__file__).resolve().parents[2] / "README.md").read_text()
     quoted = (f"falls from {s['before_mean_mm']:.2f} mm to {s['after_mean_mm']:.3f} mm "
               f"({s['reduction_mean_pct']:.2f}%;")
     assert quoted in " ".join(readme.split())

@@ -10,7 +10,7 @@ import pytest
 import kinecal
 from kinecal.cli._cli import main
 from kinecal.compensation._export_fit import EXPORT_TOL_MM, flange_deviation, representable
-from tests.conftest import REAL
+from conftest import REAL
 
 PENDANT = REAL / "ur5e-pendant" / "joint-eef-data.csv"
 

@@ -5,10 +5,10 @@ import shlex
 from pathlib import Path
 
 from kinecal.cli._cli import build_parser, main
-from tests.conftest import REAL
-from tests.test_cli import doc_commands
+from conftest import REAL
+from test_cli import doc_commands
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 README = (ROOT / "README.md").read_text()
 DATA = REAL / "ur5e-pendant"
 
@@ -20,7 +20,7 @@ def _need_data():
 
 def _blocks(text, tmp_path, prompt="$ "):
     """``(command, quoted lines)`` of the page's indented ``prompt kinecal ...`` blocks (the
-    doc pages' reader, ``tests/test_cli.py``'s ``doc_commands``)."""
+    doc pages' reader, ``tests/cli/test_cli.py``'s ``doc_commands``)."""
     page = tmp_path / "page.md"
     page.write_text(text if prompt == "$ " else text.replace("\n    kinecal ", "\n    $ kinecal "))
     return doc_commands(page)
