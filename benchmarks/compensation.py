@@ -20,8 +20,8 @@ import warnings
 import numpy as np
 
 import kinecal
-from kinecal.compensation._compensate import compensate, joint_jacobian
-from kinecal.model._transforms import rotvec_from_matrix
+from kinecal.compensation import compensate
+from kinecal.model import joint_jacobian, rotvec_from_matrix
 
 TILT = np.radians(0.01)
 

@@ -33,7 +33,7 @@ from pathlib import Path
 import _bench as B
 
 SEED = 13
-CLI = "import sys; from kinecal.cli._cli import main; sys.exit(main())"
+CLI = "import sys; from kinecal.cli import main; sys.exit(main())"
 DATA_BYTES_PER_POSE = 8 * (6 + 3 + 9 + 2 + 1) + 1  # q, position, rotation, sigma_p, sigma_r, rows; has_rotation
 
 

@@ -3,10 +3,10 @@ robotics-toolbox, the same robot in each, poses compared.
 
 Robots:
 - ``ur5e``: kinecal's built-in (standard DH); Pinocchio reads the URDF that kinecal writes
-  for it (``kinecal.formats._urdf.write_urdf``); robotics-toolbox builds a ``DHRobot`` from the same
+  for it (``kinecal.write_urdf``); robotics-toolbox builds a ``DHRobot`` from the same
   DH table (``fkine``) and its ETS (``ETS.eval``);
 - ``tiago``: the shared TIAGo URDF (torso lift, prismatic, and seven arm joints), chain
-  ``base_footprint`` to ``wrist_ft_tool_link``, read by ``kinecal.formats._urdf.load_urdf`` and by
+  ``base_footprint`` to ``wrist_ft_tool_link``, read by ``kinecal.load_urdf`` and by
   ``pinocchio.buildModelFromUrdf`` (reduced to the eight chain joints, the rest locked at 0).
 
 kinecal is called once on the batch ``(M, n)``, on its compiled path (numba) and on its numpy
@@ -29,7 +29,7 @@ import numpy as np
 
 import _bench as B
 import kinecal
-from kinecal.model import _kernels
+from kinecal.model import kernels, preferring
 from kinecal.formats import load_urdf, write_urdf
 
 SEED = 20261214
@@ -82,7 +82,7 @@ def main(argv=None):
           f"roboticstoolbox-python {B.version('roboticstoolbox-python') if rtb else rtb_why}\n")
     rows = []
     worst = worst_paths = 0.0
-    if _kernels.kernels() is None:
+    if kernels() is None:
         print("numba is not installed: both kinecal columns are its numpy path\n")
     with tempfile.TemporaryDirectory() as tmpdir:
         for name, robot, urdf, tip, dh in cases(Path(tmpdir)):
@@ -99,10 +99,10 @@ def main(argv=None):
             for M in sizes:
                 q = kinecal.random_configurations(robot, M, SEED + M)
                 qk = q[0] if M == 1 else q
-                with _kernels.preferring("numba"):
+                with preferring("numba"):
                     t_k = B.best(lambda: kinecal.forward_kinematics(robot, qk))
                     T_k = kinecal.forward_kinematics(robot, q)
-                with _kernels.preferring("numpy"):
+                with preferring("numpy"):
                     t_np = B.best(lambda: kinecal.forward_kinematics(robot, qk), repeat=3 if M > 10000 else 5)
                     worst_paths = max(worst_paths, float(np.abs(kinecal.forward_kinematics(robot, q) - T_k).max()))
                 row = [name, f"{M:,}", B.fmt_time(t_k), B.fmt_time(t_np)]

@@ -28,9 +28,7 @@ import numpy as np
 
 import _bench as B
 import kinecal
-from kinecal.model import _kernels
-from kinecal.model._kinematics import rebind
-from kinecal.model._transforms import rotvec_from_matrix
+from kinecal.model import preferring, rebind, rotvec_from_matrix
 from perf_fk import cases, pinocchio_chain
 
 SEED = 20261215
@@ -127,10 +125,10 @@ def regressor_table(pin, pin_why, poses):
         for name, robot, urdf, tip, _ in cases(Path(tmpdir)):
             q = kinecal.random_configurations(robot, poses, SEED + 1)
             E = len(robot.params)
-            with _kernels.preferring("numba"):
+            with preferring("numba"):
                 t_k = B.best(lambda: kinecal.identification_jacobian(robot, q), repeat=3)
                 J = kinecal.identification_jacobian(robot, q)[1]
-            with _kernels.preferring("numpy"):
+            with preferring("numpy"):
                 t_n = B.best(lambda: kinecal.identification_jacobian(robot, q), repeat=3)
                 d = float(np.abs(kinecal.identification_jacobian(robot, q)[1] - J).max())
             ok &= d <= 1e-12

@@ -35,7 +35,7 @@ import numpy as np  # noqa: E402
 
 import _bench as B  # noqa: E402
 import kinecal  # noqa: E402
-from kinecal.model import _kernels, _kinematics  # noqa: E402
+from kinecal.model import kernels, preferring, rebind  # noqa: E402
 
 SEED = 20261217
 FIRST_CALL = ("import time, kinecal; r = kinecal.load_robot('ur5e'); t = time.perf_counter(); "
@@ -78,9 +78,9 @@ def costs():
 
 def both(f, **kw):
     """Best seconds per call of ``f`` on the compiled path and on the numpy path."""
-    with _kernels.preferring("numba"):
+    with preferring("numba"):
         a = B.best(f, **kw)
-    with _kernels.preferring("numpy"):
+    with preferring("numpy"):
         b = B.best(f, **kw)
     return a, b
 
@@ -108,7 +108,7 @@ def paths():
         ("FK, 100,000 configurations (ur5e)", lambda: kinecal.forward_kinematics(ur5e, Q), {"repeat": 3}),
         ("Jacobian 6 x 42, 20,000 configurations (ur5e)",
          lambda: kinecal.identification_jacobian(ur5e, Q20), {"repeat": 3}),
-        ("rebind (ur5e, 42 parameters)", lambda: _kinematics.rebind(ur5e, x), {}),
+        ("rebind (ur5e, 42 parameters)", lambda: rebind(ur5e, x), {}),
         (f"calibrate {name}, full model ({rows_talos} rows)", fit, {"repeat": 3, "min_time": 0}),
     ]
     rows, got = [], {}
@@ -173,7 +173,7 @@ def main(argv=None):
     ap.parse_args(argv)
     B.quiet()
     B.header("Compiled kernels: costs, the two paths, the machine's limit")
-    if _kernels.kernels() is None:
+    if kernels() is None:
         print("numba is not installed: pip install -e '.[fast]'")
         return 1
     print(f"kinecal {kinecal.__version__}; numba {B.version('numba')}; llvmlite {B.version('llvmlite')}\n")

@@ -90,9 +90,11 @@ def main(argv=None):
     ap.add_argument("--baseline", help="a commit to run the kinecal commands on as well, in turn")
     args = ap.parse_args(argv)
     py = sys.executable
-    # the same entry for this checkout and a baseline from before the layers (kinecal._cli)
+    # the same entry for this checkout (kinecal.cli.main) and for a baseline from before the
+    # layers, whose command line was the flat private module kinecal._cli (no public name then;
+    # tests/test_public_names.py lists this line as the one exception of its kind)
     kinecal_cli = [py, "-c", "import importlib, importlib.util, sys; "
-                   "m = 'kinecal.cli._cli' if importlib.util.find_spec('kinecal.cli') else 'kinecal._cli'; "
+                   "m = 'kinecal.cli' if importlib.util.find_spec('kinecal.cli') else 'kinecal._cli'; "
                    "sys.exit(importlib.import_module(m).main())"]
     B.header("Cold start, a new process each")
     with tempfile.TemporaryDirectory() as tmp:

@@ -1,7 +1,7 @@
 """How reading and showing a URDF grows with its number of joints (up to 5,000).
 
 A serial chain of n revolute joints (a fixed, seeded standard-DH table), written as a URDF by
-``kinecal.formats._urdf.urdf_text``; then, in this process: ``kinecal.load_robot`` of the file (XML,
+``kinecal.formats.urdf_text``; then, in this process: ``kinecal.load_robot`` of the file (XML,
 chain finding, the robot and its compiled chain), ``robot_table`` (what ``kinecal show``
 prints) and the two together. The last column, the time per joint relative to the first row,
 stays flat where the work is linear in n (a quadratic step makes it grow with n).
@@ -24,9 +24,9 @@ import numpy as np
 
 import _bench as B
 import kinecal
-from kinecal.cli._cmd_core import robot_table
+from kinecal.cli import robot_table
 from kinecal.model import dh_robot
-from kinecal.formats._urdf import urdf_text
+from kinecal.formats import urdf_text
 
 SEED = 20261217
 

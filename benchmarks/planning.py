@@ -29,8 +29,8 @@ import time
 import numpy as np
 
 import kinecal
-from kinecal.plan._plan import Constraints, feasible_configurations, plan_poses, predict_accuracy
-from kinecal.model._transforms import matrix_from_rpy
+from kinecal.model import matrix_from_rpy
+from kinecal.plan import Constraints, feasible_configurations, plan_poses, predict_accuracy
 
 NOISE = 2.5e-5                    # m per axis
 BASE_XYZ = (2.0, 0.4, -0.6)       # robot base in the tracker frame (m)
@@ -143,7 +143,7 @@ def sizes_table(sizes, *, seed=0, draws=50, candidates=10000, holdout=2000, crit
                 constrained=False, smr=None):
     """Predicted held-out errors (m) of planned and random sets of each size, and the floor:
     the rms that no set of that many poses of ``candidates`` fresh feasible configurations (and
-    the plan's) is predicted to go below (:func:`kinecal.plan._plan.design_bound`), on the same
+    the plan's) is predicted to go below (the design bound of the planner's design algebra), on the same
     held-out configurations as the random sets; the plan's efficiency for its criterion."""
     rng = np.random.default_rng(seed)
     nominal = nominal_robot()

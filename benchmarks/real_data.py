@@ -36,11 +36,14 @@ from pathlib import Path
 import numpy as np
 
 import kinecal
-from kinecal.calibration import candidate_parameters, dh_from_chain
-from kinecal.calibration._identify import ILL_CONDITIONED, SECOND_LOOK_TOL, _column_equivalent, identifiability, register_frames, residuals
-from kinecal.model import identification_jacobian
-from kinecal.model._model import AXES, Convention, Element, Motion
-from kinecal.model._transforms import matrix_from_rpy
+from kinecal.calibration import (ILL_CONDITIONED, SECOND_LOOK_TOL, candidate_parameters, dh_from_chain,
+                                 identifiability, register_frames, residuals)
+# calibrate's second look reads the QR factor of the Jacobian, not the Jacobian: the ties below are
+# decided by rounding, so the same matrix (a private helper, no public name; tests/test_public_names.py)
+from kinecal.calibration._identify import _column_equivalent
+from kinecal.formats import parse_urdf
+from kinecal.model import (Convention, Element, Motion, identification_jacobian, matrix_from_axis_angle,
+                           matrix_from_rpy)
 
 ROOT = Path(__file__).resolve().parents[1]
 REAL = ROOT.parent / "shared" / "data" / "real"
@@ -199,7 +202,7 @@ def six_per_joint(robot):
             continue
         if e.joint >= 0:
             j = e.name.rsplit(".", 1)[0]
-            out += [Element(f"{j}.{s}", m, tuple(AXES[s[-1]]), 0.0)
+            out += [Element(f"{j}.{s}", m, tuple(np.eye(3)['xyz'.index(s[-1])]), 0.0)
                     for s, m in zip(SIX, (Motion.TRANSLATION,) * 3 + (Motion.ROTATION,) * 3)]
         out.append(e)
     six = dataclasses.replace(robot, name=robot.name + "-six", convention=Convention.CHAIN,
@@ -435,8 +438,6 @@ def gravity_torques(urdf, q_names, q, joints, g=GRAVITY):
     -------
     tau : array, shape (M, len(joints)); link_frames : dict link -> array (M, 4, 4)
     """
-    from kinecal.model._transforms import matrix_from_axis_angle
-    from kinecal.formats._urdf import parse_urdf
     root, ujoints, _ = parse_urdf(urdf)
     q = np.atleast_2d(q)
     M, col = len(q), {n: k for k, n in enumerate(q_names)}

@@ -14,7 +14,7 @@ import time
 
 import numpy as np
 
-from kinecal.calibration._trials import tracker_trial
+from kinecal.calibration import tracker_trial
 
 CASES = [
     ("no outliers, default options", dict(outliers=0)),

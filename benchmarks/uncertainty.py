@@ -33,10 +33,8 @@ import numpy as np
 
 import kinecal
 from _bench import MARKER, SHARED, TIAGO_HELDOUT, TIAGO_TIP, TIAGO_TRAIN, TIAGO_URDF
-from kinecal.calibration import candidate_parameters
-from kinecal.calibration._trials import summarise_trials, uncertainty_trial
-from kinecal.calibration._trust import format_verdict, verdict
-from kinecal.formats._ur import pendant_sigmas
+from kinecal.calibration import candidate_parameters, format_verdict, summarise_trials, uncertainty_trial, verdict
+from kinecal.formats import pendant_sigmas
 
 # name -> (case, options of uncertainty_trial)
 SITUATIONS = {

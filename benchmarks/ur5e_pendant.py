@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 
 import kinecal
-from kinecal.formats._ur import pendant_sigmas, ur_robot
+from kinecal.formats import pendant_sigmas, ur_robot
 
 
 def leave_one_out(nominal, data, fix):

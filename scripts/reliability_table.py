@@ -4,7 +4,7 @@
     .venv/bin/python scripts/reliability_table.py --write    # and put it into docs/reliability.md
     .venv/bin/python scripts/reliability_table.py --check    # exit 1 if a case answers otherwise
 
-Each case writes its files into a fresh folder, runs ``kinecal.cli._cli.main(argv)`` in-process
+Each case writes its files into a fresh folder, runs ``kinecal.cli.main(argv)`` in-process
 there, and records the exit status, what kinecal printed on stderr, whether the inputs are
 byte for byte as they were and whether an earlier output file is intact (or none written).
 
@@ -261,7 +261,7 @@ def cases() -> list:
         Case("output", "a good run replaces the earlier file", cal(), rf, 0),
     ]
     # -- the other readers: UR controller files, URDF, joint files
-    from kinecal.formats._urdf import urdf_text
+    from kinecal.formats import urdf_text
     urc = UR_CONTROL.encode()
     calc = UR_CALIBRATION.encode()
     urdf = urdf_text(robot).encode()

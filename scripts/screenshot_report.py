@@ -56,7 +56,7 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(args.keep or tmp)
-        subprocess.run([sys.executable, "-m", "kinecal.cli._cli", "demo", "--out", str(folder)], check=True,
+        subprocess.run([sys.executable, "-m", "kinecal.cli", "demo", "--out", str(folder)], check=True,
                        stdout=subprocess.DEVNULL)
         html = folder / "report.html"
         text = html.read_text(encoding="utf-8")

@@ -3,9 +3,12 @@
 from .._lazy import lazy_exports
 
 __getattr__, __dir__, __all__ = lazy_exports(__name__, {
-    '._identify': ('CalibrationResult', 'Identifiability', 'calibrate', 'identifiability', 'register_frames', 'residuals', 'row_errors'),
+    '._identify': ('CalibrationResult', 'Identifiability', 'calibrate', 'identifiability', 'register_frames', 'residuals', 'row_errors', 'SECOND_LOOK_TOL'),
     '._evaluate': ('cross_validate', 'evaluate', 'split_holdout'),
     '._prediction': ('predicted_position_std', 'predicted_workspace_error'),
     '._errormodels': ('candidate_parameters', 'dh_from_chain', 'select_by_press'),
     '._simulate': ('random_configurations', 'random_robot', 'simulate_measurements'),
+    '._identifiability': ('ILL_CONDITIONED',),
+    '._trials': ('summarise_trials', 'tracker_trial', 'uncertainty_trial'),
+    '._trust': ('format_verdict', 'verdict'),
 })

@@ -4,6 +4,8 @@ from .._lazy import lazy_exports
 
 __getattr__, __dir__, __all__ = lazy_exports(__name__, {
     '._model': ('Convention', 'Element', 'JointType', 'Motion', 'Robot', 'dh_robot', 'dh_rows'),
-    '._kinematics': ('forward_kinematics', 'identification_jacobian', 'joint_frames'),
+    '._kinematics': ('forward_kinematics', 'identification_jacobian', 'joint_frames', 'joint_jacobian', 'rebind'),
+    '._transforms': ('matrix_from_axis_angle', 'matrix_from_rotvec', 'matrix_from_rpy', 'rotvec_from_matrix'),
     '._robots': ('BUILTIN',),
+    '._kernels': ('kernels', 'preferring'),
 })
