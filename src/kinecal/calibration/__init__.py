@@ -3,12 +3,14 @@
 from .._lazy import lazy_exports
 
 __getattr__, __dir__, __all__ = lazy_exports(__name__, {
-    '._identify': ('CalibrationResult', 'calibrate', 'register_frames'),
-    '._identifiability': ('Identifiability', 'identifiability', 'residuals', 'row_errors'),
+    '._identify': ('CalibrationResult', 'SECOND_LOOK_TOL', 'calibrate', 'register_frames'),
+    '._identifiability': ('ILL_CONDITIONED', 'Identifiability', 'identifiability', 'residuals', 'row_errors'),
     '._blocks': ('BLOCK_KINDS', 'Block', 'OrientationBlock', 'PointBlock', 'block_residuals', 'blocks_for',
                  'parameter_names'),
     '._evaluate': ('cross_validate', 'evaluate', 'split_holdout'),
     '._prediction': ('predicted_position_std', 'predicted_workspace_error'),
     '._errormodels': ('candidate_parameters', 'dh_from_chain', 'select_by_press'),
     '._simulate': ('random_configurations', 'random_robot', 'simulate_measurements'),
+    '._trials': ('summarise_trials', 'tracker_trial', 'uncertainty_trial'),
+    '._trust': ('format_verdict', 'verdict'),
 })
