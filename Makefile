@@ -3,7 +3,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: install demo test tutorial bench clean
+.PHONY: install demo test lint tutorial bench clean
 
 install: $(STAMP)
 
@@ -19,6 +19,10 @@ demo: install
 test: install
 	MPLBACKEND=Agg $(BIN)/python -m pytest
 
+lint: install
+	$(BIN)/mypy
+	$(BIN)/ruff check src
+
 tutorial: install
 	bash examples/tutorial.sh tutorial-output
 
@@ -26,4 +30,4 @@ bench: install
 	$(BIN)/pip install --quiet -e '.[bench]'
 
 clean:
-	rm -rf $(VENV) demo-output tutorial-output build src/*.egg-info
+	rm -rf $(VENV) demo-output tutorial-output build src/*.egg-info .mypy_cache .ruff_cache

@@ -11,8 +11,12 @@ from __future__ import annotations
 
 import contextlib
 import contextvars
+from collections.abc import Callable, Iterator
 
-_state = contextvars.ContextVar("kinecal_progress", default=None)  # (callback, lo, hi, stage)
+Listener = Callable[[float, str], object]
+# (callback, lo, hi, stage)
+_state: contextvars.ContextVar[tuple[Listener, float, float, str] | None] = contextvars.ContextVar(
+    "kinecal_progress", default=None)
 
 
 def report(done: float, stage: str = "") -> None:
@@ -26,7 +30,7 @@ def report(done: float, stage: str = "") -> None:
 
 
 @contextlib.contextmanager
-def span(lo: float, hi: float, stage: str = ""):
+def span(lo: float, hi: float, stage: str = "") -> Iterator[None]:
     """Within the block, a step's fractions 0..1 are the fractions ``lo..hi`` of the enclosing one."""
     st = _state.get()
     if st is None:
@@ -43,7 +47,7 @@ def span(lo: float, hi: float, stage: str = ""):
 
 
 @contextlib.contextmanager
-def listening(callback):
+def listening(callback: Listener) -> Iterator[None]:
     """Within the block, ``callback(fraction, stage)`` hears the progress of the work."""
     token = _state.set((callback, 0.0, 1.0, ""))
     try:

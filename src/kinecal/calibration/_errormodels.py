@@ -133,11 +133,11 @@ def _row_order(data):
     """A permutation of the residual vector (position block, then orientation block) into
     per-measurement blocks (3 or 6 rows each, in measurement order)."""
     M = len(data)
-    order = []
+    order: list[int] = []
     k = 0
-    rot_index = {}
-    for i in np.flatnonzero(data.has_rotation):
-        rot_index[i] = 3 * M + 3 * k
+    rot_index: dict[int, int] = {}
+    for r in np.flatnonzero(data.has_rotation):
+        rot_index[int(r)] = 3 * M + 3 * k
         k += 1
     for i in range(M):
         order += [3 * i, 3 * i + 1, 3 * i + 2]

@@ -68,7 +68,8 @@ def simulate_measurements(robot, q, rng=None, *, noise=0.0, angle_noise=0.0, ori
         if angle_noise > 0:
             R = matrix_from_rotvec(rng.normal(0.0, angle_noise, (M, 3))) @ R
     meta = {"true_position": true_p, "outliers": bad, "noise": noise, "angle_noise": angle_noise}
-    return Measurements(q, p, R, None, max(noise, 1e-6), max(angle_noise, 1e-6), None, source,
+    # TEMPORARY type: ignore: formats/_data.py types Measurements' optional fields without None
+    return Measurements(q, p, R, None, max(noise, 1e-6), max(angle_noise, 1e-6), None, source,  # type: ignore[arg-type]
                         tuple(robot.joint_names), meta)
 
 

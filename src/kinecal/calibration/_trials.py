@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import warnings
+from typing import Any
 
 import numpy as np
 
@@ -48,7 +49,7 @@ def tracker_trial(seed, *, poses=120, noise=0.025e-3, outliers=0, outlier_size=3
 
 
 # -- Monte Carlo of the uncertainty figures (docs/uncertainty.md) --------------------------------
-CASES = {  # robot, what calibrate holds, noise (m), the truth's joint and frame errors (m, rad)
+CASES: dict[str, dict[str, Any]] = {  # robot, what calibrate holds, noise (m), the truth's joint and frame errors (m, rad)
     "ur5": dict(robot="ur5-seed", fix=("base", "tool"), noise=0.02e-3),
     "ur10e": dict(robot="ur10e", fix=(), noise=0.025e-3),
 }

@@ -55,14 +55,17 @@ def constraints_from_args(args, robot):
     from ..plan._plan import Constraints
     deg = math.radians
     return Constraints(
-        limits=parse_limits(args.limits, robot, args.joint_unit) if args.limits else None,
-        box=_floats(args.box, 6, "--box") if args.box else None,
-        tracker=_floats(args.tracker, 3, "--tracker") if args.tracker else None,
-        tracker_axis=_floats(args.tracker_axis, 3, "--tracker-axis") if args.tracker_axis else None,
-        cone=deg(_number(args.cone_deg, "--cone-deg", positive=True)) if args.cone_deg is not None else None,
+        # type: ignores TEMPORARY: plan/_plan.py types Constraints' optional fields without None
+        limits=parse_limits(args.limits, robot, args.joint_unit) if args.limits else None,  # type: ignore[arg-type]
+        box=_floats(args.box, 6, "--box") if args.box else None,  # type: ignore[arg-type]
+        tracker=_floats(args.tracker, 3, "--tracker") if args.tracker else None,  # type: ignore[arg-type]
+        tracker_axis=(_floats(args.tracker_axis, 3, "--tracker-axis")  # type: ignore[arg-type]
+                      if args.tracker_axis else None),
+        cone=(deg(_number(args.cone_deg, "--cone-deg", positive=True))  # type: ignore[arg-type]
+              if args.cone_deg is not None else None),
         min_distance=_number(args.min_distance, "--min-distance"),
         max_distance=_number(args.max_distance, "--max-distance", positive=True),
-        max_incidence=(deg(_number(args.incidence_deg, "--incidence-deg", positive=True))
+        max_incidence=(deg(_number(args.incidence_deg, "--incidence-deg", positive=True))  # type: ignore[arg-type]
                        if args.incidence_deg is not None else None),
         floor_z=_number(args.floor_z, "--floor-z"), floor_frames=args.floor_frames,
         min_singular=_number(args.min_singular, "--min-singular"),

@@ -107,6 +107,7 @@ def cmd_compensate(args):
     axes = nominal if nominal is not None and axis_map(nominal) is not None else model
     space = resolve_joint_space(axes, args.joint_space)
     if not args.cartesian:
+        assert nominal is not None  # refused above
         if nominal.n_joints != model.n_joints:
             raise InputError(f"--nominal {args.nominal}: {nominal.n_joints} joints, --model has {model.n_joints}")
         q, _, _ = read_targets(args.targets, in_space(axes, space), joint_unit=args.joint_unit,

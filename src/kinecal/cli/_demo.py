@@ -18,10 +18,16 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ._format import dumps_json, format_table
+
+if TYPE_CHECKING:  # for the annotations only: the command line loads these when it runs
+    from ..calibration._identify import CalibrationResult
+    from ..formats._data import Measurements
+    from ..model._model import Robot
 
 REFERENCE, ACTUAL = "ur5-seed", "ur5-seed-actual"
 DEMO_FILES = ("report.html", "calibrated.yaml", "summary.json")  # what `demo --out DIR` writes in DIR
@@ -34,11 +40,11 @@ SEED_RESULT = {"before_max_m": 0.104921, "after_max_m": 0.076716,
 class Demo:
     """Everything the demo computed (SI units)."""
 
-    reference: object       # Robot
-    actual: object          # Robot
-    result: object          # CalibrationResult, fitted on ``fit``
-    fit: object             # Measurements, shape (n,)
-    holdout: object         # Measurements, shape (h,)
+    reference: Robot
+    actual: Robot
+    result: CalibrationResult  # fitted on ``fit``
+    fit: Measurements          # shape (n,)
+    holdout: Measurements      # shape (h,)
     before: np.ndarray      # (h,) held-out position errors of the reference (m)
     after: np.ndarray       # (h,) held-out position errors of the identified model (m)
     seed: int

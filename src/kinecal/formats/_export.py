@@ -162,7 +162,7 @@ def mounting_from_robot(robot: Robot, nominal) -> dict:
     if robot.n_joints != len(nom):
         raise InputError(f"robot {robot.name!r} has {robot.n_joints} joints, the nominal {len(nom)}")
     rows = dh_from_hayati(robot, nom)
-    out = {"delta_theta": [], "delta_a": [], "delta_d": [], "delta_alpha": []}
+    out: dict[str, list[float]] = {"delta_theta": [], "delta_a": [], "delta_d": [], "delta_alpha": []}
     for r, n in zip(rows, nom):
         out["delta_theta"].append(math.remainder(r["theta"] - n["theta"], 2 * math.pi))
         out["delta_a"].append(float(r["a"] - n["a"]))

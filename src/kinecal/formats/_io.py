@@ -26,8 +26,8 @@ from pathlib import Path
 from .._errors import ComputationError, InputError
 from ._messages import check_readable, text_from_bytes
 
-_inputs = None  # within protect_inputs: the real paths of the files read so far
-_outputs = None  # within outputs_together: the _Outputs of this run
+_inputs: set[str] | None = None  # within protect_inputs: the real paths of the files read so far
+_outputs: _Outputs | None = None  # within outputs_together: the _Outputs of this run
 
 # OSError kinds that say the path or the system's state is wrong, not the computation: exit 2
 BAD_PATH_ERRORS = frozenset(getattr(errno, name) for name in (
@@ -48,7 +48,7 @@ def _real(path) -> str:
 
 def reason(exc: OSError) -> str:
     """A short reason for an OSError: ``permission denied``, else the system's words."""
-    return _REASONS.get(exc.errno) or exc.strerror or str(exc)
+    return (_REASONS.get(exc.errno) if exc.errno is not None else None) or exc.strerror or str(exc)
 
 
 def error_from_os(exc: OSError, path=None, doing="cannot be written", then=""):
@@ -284,7 +284,7 @@ def write_atomic(path, content, mode="w") -> None:
             fd, tmp = _temporary(target)
             if run is not None:
                 run.staged.append((tmp, target, os.fspath(path)))
-        fh = os.fdopen(fd, mode, **({"encoding": "utf-8"} if "b" not in mode else {}))
+        fh = os.fdopen(fd, mode, encoding=None if "b" in mode else "utf-8")
         with fh:
             fh.write(content)
             fh.flush()

@@ -129,7 +129,8 @@ def read_points(path, *, delimiter=None, length_unit="m", text=None) -> Points:
     if not rows:
         raise InputError(f"{path}: no points after the header")
     width = max(cols + [label]) + 1
-    labels, xyz, lines, seen = [], [], [], {}
+    labels, xyz, lines = [], [], []
+    seen: dict[str, int] = {}
     for line, raw in rows:
         cells = _cells(raw, sep)
         if len(cells) < width:
@@ -168,12 +169,14 @@ def _pairs(log_path, header, body, points: Points, join: str):
         raise InputError(f"{log_path}: line 1: --join label needs a label column ({', '.join(LOG_LABEL_NAMES)}) "
                          "naming each row's point (or --join order)")
     index = {lb: i for i, lb in enumerate(points.labels)}
-    out, missing = [], []
+    out: list[int] = []
+    missing = []
     for line, row in body:
         lb = row[col].strip()
         if lb not in index:
             missing.append((line, lb))
-        out.append(index.get(lb))
+            continue
+        out.append(index[lb])
     if missing:
         line, lb = missing[0]
         raise InputError(f"{log_path}: line {line}: label {lb!r} has no point in {points.source}"

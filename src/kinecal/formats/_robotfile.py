@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 import os
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import yaml
@@ -107,7 +108,8 @@ def _robot_from_dict(data, source):
     meta = {"source": data.get("source", source)}
     if conv is Convention.CHAIN:
         return _chain_from_dict(data, joints, base, tool, name, meta, source)
-    rows, types, limits, jnames = [], [], [], []
+    rows, types, limits = [], [], []
+    jnames: list[str] = []
     required = ("theta", "d", "a", "alpha")
     for i, j in enumerate(joints, start=1):
         where = f"{source}: joints[{i}]"
@@ -131,7 +133,8 @@ def _robot_from_dict(data, source):
 
 
 def _chain_from_dict(data, joints, base, tool, name, meta, source):
-    jnames, types, limits = [], [], []
+    jnames: list[str] = []
+    types, limits = [], []
     for i, j in enumerate(joints, start=1):
         where = f"{source}: joints[{i}]"
         _check_keys(j, CHAIN_JOINT_KEYS, where)
@@ -181,7 +184,7 @@ def _frame_dict(robot, prefix):
 
 def dict_from_robot(robot: Robot, calibration=None) -> dict:
     """The YAML mapping of a robot (inverse of :func:`robot_from_dict`)."""
-    out = {"name": robot.name, "convention": robot.convention.value}
+    out: dict[str, Any] = {"name": robot.name, "convention": robot.convention.value}
     joints = []
     if robot.convention is Convention.CHAIN:
         for i, jn in enumerate(robot.joint_names):
@@ -210,8 +213,9 @@ def dict_from_robot(robot: Robot, calibration=None) -> dict:
         out["joints"] = joints
     out["base"] = _frame_dict(robot, "base")
     out["tool"] = _frame_dict(robot, "tool")
-    if axis_map(robot) is not None:
-        out[AXES_KEY] = dict_from_axis_map(axis_map(robot))
+    amap = axis_map(robot)
+    if amap is not None:
+        out[AXES_KEY] = dict_from_axis_map(amap)
     if calibration is not None:
         out["calibration"] = calibration
     return out

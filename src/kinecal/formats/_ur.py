@@ -181,7 +181,7 @@ def _screw_about_z(D, where):
     phi = math.atan2(D[1, 0], D[0, 0])
     delta = D[2, 3]
     ref = np.eye(4)
-    ref[:3, :3] = [[math.cos(phi), -math.sin(phi), 0], [math.sin(phi), math.cos(phi), 0], [0, 0, 1]]
+    ref[:3, :3] = [[math.cos(phi), -math.sin(phi), 0.0], [math.sin(phi), math.cos(phi), 0.0], [0.0, 0.0, 1.0]]
     ref[2, 3] = delta
     if np.max(np.abs(D - ref)) > 1e-9 * max(1.0, abs(delta)):
         raise ComputationError(f"{where}: the frames do not share a joint axis (internal error)")

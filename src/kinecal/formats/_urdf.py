@@ -118,7 +118,7 @@ def tilt_axes(u):
     axes least aligned with ``u``, made orthogonal to it."""
     u = np.asarray(u, dtype=float)
     order = np.argsort(np.abs(u), kind="stable")[:2]
-    out = []
+    out: list[np.ndarray] = []
     for i in sorted(order):
         e = np.eye(3)[i] - (np.eye(3)[i] @ u) * u
         for f in out:
@@ -139,11 +139,17 @@ def joint_elements(name, xyz, rpy, axis, joint_type, joint):
     out = [Element(f"{name}.{n}", m, tuple(AXES[a]), float(v)) for n, m, a, v in zip(
         ("x", "y", "z", "yaw", "pitch", "roll"), (Motion.TRANSLATION,) * 3 + (Motion.ROTATION,) * 3,
         ("x", "y", "z", "z", "y", "x"), vals)]
-    out += [Element(f"{name}.tilt{i}", Motion.ROTATION, tuple(float(v) for v in e), 0.0)
+    out += [Element(f"{name}.tilt{i}", Motion.ROTATION, _triple(e), 0.0)
             for i, e in enumerate(tilt_axes(axis), start=1)]
     motion = Motion.ROTATION if joint_type is JointType.REVOLUTE else Motion.TRANSLATION
-    out.append(Element(f"{name}.offset", motion, tuple(float(v) for v in axis), 0.0, joint))
+    out.append(Element(f"{name}.offset", motion, _triple(axis), 0.0, joint))
     return out
+
+
+def _triple(v) -> tuple[float, float, float]:
+    """The three numbers of an axis ``v``, shape (3,), as floats."""
+    x, y, z = (float(c) for c in v)
+    return x, y, z
 
 
 def _parse_joint(el, path):
@@ -208,7 +214,7 @@ def parse_urdf(path, text=None):
     links = [l.get("name") for l in root.findall("link")]
     joints = [_parse_joint(j, path) for j in root.findall("joint")]
     declared = set(links)
-    children = {}
+    children: dict[str, UrdfJoint] = {}
     for j in joints:
         for role, link in (("parent", j.parent), ("child", j.child)):
             if link not in declared:
@@ -315,7 +321,9 @@ def load_urdf(path, tip=None, root=None, *, text=None) -> Robot:
         raise InputError(f"{path}: no movable joint between {root_link!r} and {tip_link!r}")
     elements = frame_elements("base")
     acc = np.eye(4)
-    names, types, limits = [], [], []
+    names: list[str] = []
+    types: list[JointType] = []
+    limits: list = []
     for j in chain:
         if j.type not in MOVABLE:
             acc = acc @ j.origin

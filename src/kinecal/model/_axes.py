@@ -19,6 +19,7 @@ import dataclasses
 import enum
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -84,7 +85,7 @@ class AxisMap:
         return (self.names == other.names and self.source == other.source
                 and all(np.array_equal(getattr(self, k), getattr(other, k)) for k in ("sign", "offset", "coupling")))
 
-    __hash__ = None
+    __hash__ = None  # type: ignore[assignment]  # equal maps hold arrays: not hashable
 
 
 def axis_map(robot: Robot) -> AxisMap | None:
@@ -139,7 +140,7 @@ def axis_map_from_dict(data, n: int, where=KEY) -> AxisMap:
 
 def dict_from_axis_map(amap: AxisMap) -> dict:
     """The robot-file mapping of ``amap`` (inverse of :func:`axis_map_from_dict`)."""
-    out = {"names": list(amap.names), "sign": [int(s) for s in amap.sign],
+    out: dict[str, Any] = {"names": list(amap.names), "sign": [int(s) for s in amap.sign],
            "offset": [float(v) for v in amap.offset]}
     if not np.array_equal(amap.coupling, np.eye(len(amap.names))):
         out["coupling"] = [[float(v) for v in row] for row in amap.coupling]
@@ -229,9 +230,9 @@ def in_space(robot: Robot, space: JointSpace, names=None) -> Robot:
     controller space, the controller's axis names; a file's ``q1..qn`` columns stand for them)
     and limits in that space. Files are written with the model's joint names (``q1..qn``,
     INTERFACE.md) whatever the space."""
-    if space is JointSpace.MODEL or axis_map(robot) is None:
-        return robot
     amap = axis_map(robot)
+    if space is JointSpace.MODEL or amap is None:
+        return robot
     names = tuple(names) if names is not None else amap.names
     return dataclasses.replace(robot, joint_names=names, limits=controller_limits(robot), _compiled=None)
 

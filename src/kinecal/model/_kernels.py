@@ -30,10 +30,11 @@ import contextlib
 import importlib
 import math
 import os
+from typing import Any
 
 import numpy as np
 
-_STATE = {"kernels": None, "tried": False, "prefer": "numba", "mode": None}
+_STATE: dict[str, Any] = {"kernels": None, "tried": False, "prefer": "numba", "mode": None}
 _HELPERS = ("_times_const", "_joint", "_walk_one", "_put_pose", "_bad_row")
 
 

@@ -111,14 +111,14 @@ def _structure(elements) -> _Structure:
     if st is None:
         rot = np.array([k[0] for k in key], dtype=bool)
         axes = np.array([k[1] for k in key], dtype=float).reshape(-1, 3)
-        fold, bounds = [], [0]
+        folds, starts = [], [0]
         for i, e in enumerate(elements):
             if e.joint >= 0:
-                fold.append(_frame_to_z(e.axis))
-                bounds.append(i + 1)
-        bounds.append(len(elements))
-        fold = np.array(fold, dtype=float).reshape(-1, 3, 3)
-        bounds = np.array(bounds, dtype=np.int64)
+                folds.append(_frame_to_z(e.axis))
+                starts.append(i + 1)
+        starts.append(len(elements))
+        fold = np.array(folds, dtype=float).reshape(-1, 3, 3)
+        bounds = np.array(starts, dtype=np.int64)
         st = _Structure(rot, axes, skew(axes), fold, np.ascontiguousarray(np.swapaxes(fold, 1, 2)),
                         bounds, bounds[1:-1] - 1)
         object.__setattr__(st, "all_columns", _column_groups(st, np.arange(len(elements))))

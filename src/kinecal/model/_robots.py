@@ -17,13 +17,15 @@ limits; the elbow is mechanically +-pi on most arms, taken as such here).
 from __future__ import annotations
 
 import difflib
+import functools
 import math
 import re
+from collections.abc import Callable
 
 import numpy as np
 
 from ._axes import AxisMap, with_axis_map
-from ._model import dh_robot
+from ._model import Robot, dh_robot
 
 PI = math.pi
 H = PI / 2
@@ -83,7 +85,8 @@ def _kuka_kr6():
     # KUKA KR 6 R900 sixx (KR AGILUS): d1 0.400, a1 0.025, a2 0.455, a3 0.035, d4 0.420, d6 0.080.
     # Joint limits: the data sheet's axis ranges (A1 +-170, A2 -190..45, A3 -120..156, A4 +-185,
     # A5 +-120, A6 +-350 deg) through the controller map below.
-    amap = AxisMap(("A1", "A2", "A3", "A4", "A5", "A6"), [-1, 1, 1, -1, 1, -1], [0, H, -H, 0, 0, 0], np.eye(6),
+    amap = AxisMap(("A1", "A2", "A3", "A4", "A5", "A6"), np.array([-1, 1, 1, -1, 1, -1]), np.array([0, H, -H, 0, 0, 0]),
+                   np.eye(6),
                    "ROS-Industrial kuka_experimental, kuka_kr6_support/urdf/kr6r900sixx_macro.xacro "
                    "(joint_a1..a6 = the KRC's A1..A6)")
     axis_deg = np.array([[-170, 170], [-190, 45], [-120, 156], [-185, 185], [-120, 120], [-350, 350]])
@@ -110,7 +113,7 @@ def _kuka_iiwa14():
 
 
 def _abb_irb140():
-    amap = AxisMap(tuple(f"J{i}" for i in range(1, 7)), [1] * 6, [0] * 6, np.eye(6),
+    amap = AxisMap(tuple(f"J{i}" for i in range(1, 7)), np.ones(6), np.zeros(6), np.eye(6),
                    "ABB axes 1-6 as joint_1..joint_6 of a ROS-Industrial-layout abb_irb140_support "
                    "irb140_macro.xacro (github.com/Yifei1988/abb_ros-i_integration; axes z, y, y, x, y, x): "
                    "the DH joints are the controller's")
@@ -129,7 +132,7 @@ def _fanuc_m10ia():
     sign = np.array([1, 1, -1, -1, -1, -1])
     K = np.eye(6)
     K[2, 1] = 1.0  # urdf q3 = J3 + J2
-    amap = AxisMap(tuple(f"J{i}" for i in range(1, 7)), sign, [0] * 6, np.diag(sign) @ K @ np.diag(sign),
+    amap = AxisMap(tuple(f"J{i}" for i in range(1, 7)), sign, np.zeros(6), np.diag(sign) @ K @ np.diag(sign),
                    "ROS-Industrial fanuc: fanuc_m10ia_support urdf/m10ia_macro.xacro and "
                    "config/opw_parameters_m10ia.yaml, J23_factor 1 (robot_interface_streaming_m10ia.launch, "
                    "fanuc_driver linkage_transform)")
@@ -142,10 +145,11 @@ def _fanuc_m10ia():
     return with_axis_map(robot, amap)
 
 
-BUILTIN = {
+# name -> a function that builds the robot
+BUILTIN: dict[str, Callable[[], Robot]] = {
     "ur5-seed": lambda: _seed(SEED_REF, "ur5-seed"),
     "ur5-seed-actual": lambda: _seed(SEED_ACT, "ur5-seed-actual"),
-    **{k: (lambda k=k: _ur(k)) for k in _UR},
+    **{k: functools.partial(_ur, k) for k in _UR},
     "puma560": _puma560,
     "kuka-kr6-r900": _kuka_kr6,
     "kuka-iiwa14": _kuka_iiwa14,

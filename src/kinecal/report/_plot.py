@@ -261,7 +261,7 @@ def _plain_log_ticks(axis):
         axis.set_minor_formatter(_plain_log_formatter()(labelOnlyBase=False))
 
 
-_FORMATTER = []
+_FORMATTER: list = []  # the formatter class, made on first use
 
 
 def _plain_log_formatter():
