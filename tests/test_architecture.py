@@ -7,6 +7,8 @@ reader, so outside the command line (which imports lazily for start-up time) at 
 ``MAX_INNER`` remain, each with a comment on its line saying why. Not counted: imports of
 ``LAZY_THIRD_PARTY``, the optional (matplotlib, the ``plot`` extra) or slow-to-import (scipy's
 ``optimize``, ``special``, ``stats``, docs/performance.md) packages, which load only where used.
+Imports under ``if TYPE_CHECKING:`` (names for annotations, never run) obey the layers but are
+not edges of the cycle check: a type checker needs no import order.
 """
 
 import ast
@@ -53,8 +55,16 @@ def resolve(module, node, is_package):
     return known if known else [base]
 
 
+def is_type_checking(node):
+    """Whether ``node`` is an ``if TYPE_CHECKING:`` (or ``typing.TYPE_CHECKING``) block."""
+    test = node.test if isinstance(node, ast.If) else None
+    return (isinstance(test, ast.Name) and test.id == "TYPE_CHECKING"
+            or isinstance(test, ast.Attribute) and test.attr == "TYPE_CHECKING")
+
+
 def collect():
-    """``{module: [(imported module, inside a function?, line, source line)]}``."""
+    """``{module: [(imported module, inside a function?, line, source line)]}``; the
+    ``(module, line)`` of imports for annotations only go into ``TYPE_ONLY``."""
     out = {}
     for path in sorted(PACKAGE.rglob("*.py")):
         module = module_name(path)
@@ -65,6 +75,10 @@ def collect():
         for fn in ast.walk(tree):
             if isinstance(fn, (ast.FunctionDef, ast.AsyncFunctionDef)):
                 inner |= {id(n) for n in ast.walk(fn) if isinstance(n, (ast.Import, ast.ImportFrom))}
+        for block in ast.walk(tree):
+            if is_type_checking(block):
+                TYPE_ONLY.update((module, n.lineno) for n in ast.walk(block)
+                                 if isinstance(n, (ast.Import, ast.ImportFrom)))
         edges = []
         for node in ast.walk(tree):
             if isinstance(node, (ast.Import, ast.ImportFrom)):
@@ -80,6 +94,7 @@ def collect():
 
 MODULES = {module_name(p) for p in PACKAGE.rglob("*.py")}
 OTHER_INNER = []  # imports inside functions of modules outside kinecal, filled by collect()
+TYPE_ONLY = set()  # (module, line) of the imports under ``if TYPE_CHECKING:``, filled by collect()
 GRAPH = collect()
 
 
@@ -154,7 +169,8 @@ def test_no_import_cycle_between_modules():
     for module, edges in GRAPH.items():
         if module == "kinecal" or module.count(".") == 1 and module.split(".")[1] in LAYERS:
             continue  # package __init__ files re-export lazily, by name, what lies below them
-        graph[module] = {owner(t) for t, *_ in edges if owner(t) != module}
+        graph[module] = {owner(t) for t, _, line, _ in edges
+                         if owner(t) != module and (module, line) not in TYPE_ONLY}
     graph = {m: {t for t in ts if t in graph} for m, ts in graph.items()}
     cycle = find_cycle(graph)
     assert cycle is None, " -> ".join(cycle)
@@ -164,6 +180,12 @@ def inner_imports():
     return ([(module, line, text) for module, edges in GRAPH.items() if layer_of(module) != "cli"
              for target, inside, line, text in edges if inside]
             + [(module, line, text) for module, line, text in OTHER_INNER if layer_of(module) != "cli"])
+
+
+def test_type_only_imports_are_told_apart():
+    tree = ast.parse("from typing import TYPE_CHECKING\nif TYPE_CHECKING:\n    import a\nif x:\n    import b\n")
+    assert [is_type_checking(n) for n in tree.body] == [False, True, False]
+    assert is_type_checking(ast.parse("if typing.TYPE_CHECKING:\n    pass").body[0])
 
 
 def test_few_imports_inside_library_functions_and_each_says_why():

@@ -15,11 +15,24 @@ def _run(code, env=None):
     return out.stdout.strip()
 
 
-def test_help_loads_no_numpy():
+def _help_loads(module):
     code = ("import sys, contextlib, io\nfrom kinecal.cli._cli import main\n"
             "with contextlib.redirect_stdout(io.StringIO()):\n    rc = main(['--help'])\n"
-            "print(rc, 'numpy' in sys.modules)")
-    assert _run(code) == "0 False"
+            f"print(rc, {module!r} in sys.modules)")
+    return _run(code) == "0 True"
+
+
+def test_help_loads_no_numpy():
+    assert not _help_loads("numpy")
+
+
+def test_help_loads_no_typing():
+    """The type hints cost start-up nothing: annotations are strings (``from __future__ import
+    annotations``) and the modules ``--help`` loads import the names they use under
+    ``if TYPE_CHECKING:`` only (importing ``typing`` after argparse took 8 to 15 ms here, on
+    a loaded machine)."""
+    assert not _help_loads("typing")
+    assert _help_loads("argparse")  # the check sees what --help does load
 
 
 def test_command_line_sets_one_blas_thread_unless_set():

@@ -31,7 +31,7 @@ __getattr__, __dir__, _NAMES = lazy_exports(__name__, {
 })
 
 
-def builtin_names():
+def builtin_names() -> list[str]:
     """Names of the built-in robots."""
     from .model._robots import BUILTIN  # on first use: import kinecal loads no numpy
     return sorted(BUILTIN)

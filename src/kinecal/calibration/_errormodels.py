@@ -14,18 +14,25 @@ error of the training data alone (a model-selection step for small pose sets).
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+from typing import TYPE_CHECKING, Any
+
 import numpy as np
 
 from .._errors import InputError
 from ..model._transforms import common_normal
-from ._identify import calibrate, residuals
+from ._identify import CalibrationResult, calibrate, residuals
 from ..model._model import dh_robot, element_matrix
 from ..model._kinematics import forward_kinematics
+
+if TYPE_CHECKING:
+    from ..formats._data import Measurements
+    from ..model._model import Robot
 
 ERROR_MODELS = ("full", "joint-offsets", "registration")
 
 
-def candidate_parameters(robot, model="full"):
+def candidate_parameters(robot: Robot, model: str = "full") -> list[str]:
     """Candidate parameter names of ``robot`` under the error model ``model``."""
     names = list(robot.param_names)
     frames = [n for n in names if n.startswith(("base.", "tool."))]
@@ -74,8 +81,9 @@ def press(J, r, n_rows):
     return total
 
 
-def select_by_press(robot, data, model="full", *, keep=("base", "tool"), max_rounds=None,
-                    **calibrate_kwargs):
+def select_by_press(robot: Robot, data: Measurements, model: str = "full", *,
+                    keep: Sequence[str] = ("base", "tool"), max_rounds: int | None = None,
+                    **calibrate_kwargs: Any) -> tuple[CalibrationResult, list[tuple[str | None, float]]]:
     """Backward elimination of an error model's identified parameters by PRESS.
 
     Calibrates with the model's candidates, then repeatedly drops the joint parameter whose
@@ -102,7 +110,7 @@ def select_by_press(robot, data, model="full", *, keep=("base", "tool"), max_rou
 
     current = list(res.identified)
     best, r, J = score(res, current)
-    history = [(None, best)]
+    history: list[tuple[str | None, float]] = [(None, best)]
     rounds = 0
     while max_rounds is None or rounds < max_rounds:
         rounds += 1
@@ -169,7 +177,7 @@ def joint_axes(robot, q=None):
     return P, Z
 
 
-def dh_from_chain(robot, *, name=None):
+def dh_from_chain(robot: Robot, *, name: str | None = None) -> Robot:
     """The standard-DH robot (with Hayati's ``beta`` for parallel consecutive axes) that has
     the same forward kinematics as a chain robot (a URDF's, say), base and tool included.
 

@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+from typing import TYPE_CHECKING, Any
+
 import numpy as np
 
 from ._identify import calibrate, row_errors
@@ -9,8 +12,12 @@ from ..formats._validate import check_finite_errors
 from .._progress import report
 from .._errors import InputError
 
+if TYPE_CHECKING:
+    from ..formats._data import Measurements
+    from ..model._model import Robot
 
-def evaluate(robot, data) -> dict:
+
+def evaluate(robot: Robot, data: Measurements) -> dict:
     """Errors of a model against measurements (INTERFACE.md ``evaluate``).
 
     Returns
@@ -29,7 +36,8 @@ def evaluate(robot, data) -> dict:
     return out
 
 
-def split_holdout(n, fraction, rng=None):
+def split_holdout(n: int, fraction: float,
+                  rng: np.random.Generator | int | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Indices ``(fit, held_out)`` with ``round(fraction * n)`` rows held out, at random."""
     rng = np.random.default_rng(rng)
     k = int(round(fraction * n))
@@ -37,7 +45,8 @@ def split_holdout(n, fraction, rng=None):
     return np.sort(perm[k:]), np.sort(perm[:k])
 
 
-def cross_validate(robot, data, k=5, rng=None, flagged=(), **kwargs) -> dict:
+def cross_validate(robot: Robot, data: Measurements, k: int = 5, rng: np.random.Generator | int | None = None,
+                   flagged: Sequence[int] = (), **kwargs: Any) -> dict:
     """K-fold cross-validation of the held-out position error.
 
     Parameters

@@ -3,12 +3,19 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from ..model._kinematics import identification_jacobian, random_configurations
 
+if TYPE_CHECKING:  # annotations only: _identify imports this module
+    from numpy.typing import ArrayLike
 
-def predicted_position_std(result, q):
+    from ._identify import CalibrationResult
+
+
+def predicted_position_std(result: CalibrationResult, q: ArrayLike) -> np.ndarray:
     """Predicted position uncertainty of the calibrated model at ``q`` from the covariance.
 
     ``sqrt(trace(J_p C J_p^T))`` with ``J_p`` the position rows of the identification
@@ -49,7 +56,8 @@ def workspace_limits(result):
     return lim
 
 
-def predicted_workspace_error(result, n=2000, rng=None, limits=None) -> dict:
+def predicted_workspace_error(result: CalibrationResult, n: int = 2000, rng: np.random.Generator | int | None = None,
+                              limits: ArrayLike | None = None) -> dict:
     """Predicted position uncertainty of a calibrated model over its workspace.
 
     Draws ``n`` configurations uniformly within ``limits`` (default :func:`workspace_limits`:

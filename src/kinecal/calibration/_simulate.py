@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from ..formats._data import Measurements
@@ -9,9 +11,17 @@ from ..model._kinematics import forward_kinematics, random_configurations  # noq
 from ..model._transforms import matrix_from_rotvec
 from ..formats._robotfile import load_robot
 
+if TYPE_CHECKING:
+    from collections.abc import Iterable
 
-def random_robot(robot, rng=None, *, length_sigma=1e-3, angle_sigma=np.radians(0.1), names=None,
-                 base_length_sigma=None, base_angle_sigma=None):
+    from numpy.typing import ArrayLike
+
+    from ..model._model import Robot
+
+
+def random_robot(robot: Robot, rng: np.random.Generator | int | None = None, *, length_sigma: float = 1e-3,
+                 angle_sigma: float = np.radians(0.1), names: Iterable[str] | None = None,
+                 base_length_sigma: float | None = None, base_angle_sigma: float | None = None) -> Robot:
     """A perturbed copy of ``robot``: Gaussian errors on its parameters.
 
     Parameters
@@ -34,8 +44,9 @@ def random_robot(robot, rng=None, *, length_sigma=1e-3, angle_sigma=np.radians(0
     return robot.with_params(x)
 
 
-def simulate_measurements(robot, q, rng=None, *, noise=0.0, angle_noise=0.0, orientation=False,
-                          outliers=0, outlier_size=5e-3, source="simulation"):
+def simulate_measurements(robot: Robot, q: ArrayLike, rng: np.random.Generator | int | None = None, *,
+                          noise: float = 0.0, angle_noise: float = 0.0, orientation: bool = False,
+                          outliers: int = 0, outlier_size: float = 5e-3, source: str = "simulation") -> Measurements:
     """Measurements of ``robot`` at ``q`` with Gaussian noise.
 
     Parameters
@@ -68,7 +79,7 @@ def simulate_measurements(robot, q, rng=None, *, noise=0.0, angle_noise=0.0, ori
         if angle_noise > 0:
             R = matrix_from_rotvec(rng.normal(0.0, angle_noise, (M, 3))) @ R
     meta = {"true_position": true_p, "outliers": bad, "noise": noise, "angle_noise": angle_noise}
-    # TEMPORARY type: ignore: formats/_data.py types Measurements' optional fields without None
+    # TEMPORARY ignore: formats/_data.py types Measurements' optional fields without None
     return Measurements(q, p, R, None, max(noise, 1e-6), max(angle_noise, 1e-6), None, source,  # type: ignore[arg-type]
                         tuple(robot.joint_names), meta)
 

@@ -67,7 +67,7 @@ def _error(message, run) -> str:
     return f"error: {one_line(message)}" + (f" ({done})" if done else "")
 
 
-def main(argv=None) -> int:
+def main(argv: list[str] | None = None) -> int:
     """Run the command line; returns the exit status (0 done, 1 failed, 2 bad input)."""
     run = None  # the run's record of what it wrote (kinecal.formats._io.outputs_together)
     try:

@@ -55,7 +55,7 @@ def constraints_from_args(args, robot):
     from ..plan._plan import Constraints
     deg = math.radians
     return Constraints(
-        # type: ignores TEMPORARY: plan/_plan.py types Constraints' optional fields without None
+        # TEMPORARY ignores below: plan/_plan.py types Constraints' optional fields without None
         limits=parse_limits(args.limits, robot, args.joint_unit) if args.limits else None,  # type: ignore[arg-type]
         box=_floats(args.box, 6, "--box") if args.box else None,  # type: ignore[arg-type]
         tracker=_floats(args.tracker, 3, "--tracker") if args.tracker else None,  # type: ignore[arg-type]

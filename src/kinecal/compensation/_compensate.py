@@ -29,6 +29,7 @@ stays above tolerance elsewhere: the start is too far, or too few iterations).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -37,6 +38,11 @@ from ..model._kinematics import check_joints, forward_kinematics, joint_jacobian
 from ..model._transforms import matrix_from_rotvec, rotvec_from_matrix, transform_from
 from ..formats._data import ANGLE_UNITS, _check_distinct, _Table, read_joint_table
 from ..calibration._simulate import random_configurations
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
+
+    from ..model._model import Robot
 
 STATUSES = ("converged", "out of limits", "singular", "out of reach", "not converged")
 
@@ -179,7 +185,7 @@ def _small(e, w, tol_p, tol_a, orientation):
     return ok
 
 
-def compensate(model, nominal, q_target, **kwargs) -> Compensation:
+def compensate(model: Robot, nominal: Robot, q_target: ArrayLike, **kwargs: Any) -> Compensation:
     """Joints at which ``model`` puts the measured frame where ``nominal`` puts it at ``q_target``.
 
     Parameters

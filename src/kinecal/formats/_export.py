@@ -17,6 +17,7 @@ be the flange, which the layout has no place for.
 from __future__ import annotations
 
 import math
+import os
 from pathlib import Path
 
 import numpy as np
@@ -189,7 +190,7 @@ def dumps_mounting(deltas: dict, source="") -> str:
 
 
 # -- one entry point ----------------------------------------------------------------------------
-def export_text(robot: Robot, fmt: str, *, nominal=None) -> str:
+def export_text(robot: Robot, fmt: str, *, nominal: Robot | str | os.PathLike[str] | None = None) -> str:
     """The text of ``robot`` in format ``fmt`` (one of :data:`FORMATS`)."""
     if fmt == "ur-kinematics":
         return dumps_ur_kinematics(robot)

@@ -14,6 +14,7 @@ from __future__ import annotations
 import csv
 import io
 import math
+import os
 from dataclasses import dataclass
 
 import numpy as np
@@ -76,7 +77,8 @@ def _number(cell, decimal_comma):
     return v
 
 
-def read_points(path, *, delimiter=None, length_unit="m", text=None) -> Points:
+def read_points(path: str | os.PathLike[str], *, delimiter: str | None = None, length_unit: str = "m",
+                text: str | None = None) -> Points:
     """Labelled points from an instrument's file (see the module's docstring).
 
     Parameters

@@ -238,7 +238,7 @@ def _flow_lists(dumper, value):
 _Dumper.add_representer(list, _flow_lists)
 
 
-def dumps_robot(robot: Robot, calibration=None) -> str:
+def dumps_robot(robot: Robot, calibration: dict | None = None) -> str:
     return yaml.dump(dict_from_robot(robot, calibration), Dumper=_Dumper, sort_keys=False,
                      default_flow_style=False, width=100)
 
@@ -252,7 +252,7 @@ def robot_file_text(robot: Robot, path, calibration=None) -> str:
     return dumps_robot(robot, calibration)
 
 
-def save_robot(robot: Robot, path, calibration=None) -> None:
+def save_robot(robot: Robot, path: str | os.PathLike[str], calibration: dict | None = None) -> None:
     """Write a robot file atomically (a temporary file renamed over ``path``), as a URDF
     where ``path`` ends in ``.urdf`` (:func:`robot_file_text`), else as YAML."""
     write_atomic(path, robot_file_text(robot, path, calibration))
@@ -353,7 +353,7 @@ def load_robot_file(path) -> Robot:
     return robot
 
 
-def load_robot(path_or_name, *, tip=None, root=None) -> Robot:
+def load_robot(path_or_name: str | os.PathLike[str], *, tip: str | None = None, root: str | None = None) -> Robot:
     """A robot from a built-in name, a robot YAML file or a URDF file.
 
     Parameters

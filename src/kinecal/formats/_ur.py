@@ -25,7 +25,9 @@ from __future__ import annotations
 
 import ast
 import math
+import os
 import re
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -34,6 +36,9 @@ from ..model._kinematics import forward_kinematics, joint_jacobian, random_confi
 from ..model._model import Convention, JointType, Robot, dh_robot, dh_rows
 from ..model._transforms import common_normal
 from ._io import read_text
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
 
 DH_SECTION_KEYS = ("a", "d", "alpha")
 MOUNTING_KEYS = ("delta_theta", "delta_a", "delta_d", "delta_alpha")
@@ -126,7 +131,8 @@ def ur_dh_from_conf(urcontrol, calibration=None) -> dict:
             "robot_sub_type": hw.get("robot_sub_type")}
 
 
-def ur_robot(urcontrol, calibration=None, *, name="ur", limits=None, convert=True) -> Robot:
+def ur_robot(urcontrol: str | os.PathLike[str], calibration: str | os.PathLike[str] | None = None, *, name: str = "ur",
+             limits: ArrayLike | None = None, convert: bool = True) -> Robot:
     """The controller's model as a robot (``theta = reading + delta_theta``).
 
     With ``convert`` (default) links on nearly parallel axes are re-expressed with Hayati's
@@ -199,7 +205,7 @@ def _pick(cands, ref):
     return min(cands, key=score)
 
 
-def hayati_from_dh(robot: Robot, *, tol=PARALLEL_TOL) -> Robot:
+def hayati_from_dh(robot: Robot, *, tol: float = PARALLEL_TOL) -> Robot:
     """The same robot with every link on nearly parallel axes written with Hayati's ``beta``.
 
     For link ``i`` (``1 <= i < n``) whose axes ``z_{i-1}``, ``z_i`` are within ``tol``:

@@ -33,6 +33,7 @@ reads back with :func:`load_urdf` with the same forward kinematics.
 from __future__ import annotations
 
 import math
+import os
 import warnings
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
@@ -284,7 +285,8 @@ def _chain(path, joints, links, tip, root):
     return chain[::-1], link, tip
 
 
-def load_urdf(path, tip=None, root=None, *, text=None) -> Robot:
+def load_urdf(path: str | os.PathLike[str], tip: str | None = None, root: str | None = None, *,
+              text: str | None = None) -> Robot:
     """A robot from a URDF file: the chain from ``root`` to ``tip`` (see the module doc).
 
     Parameters
@@ -484,7 +486,7 @@ def urdf_text(robot: Robot, template=None) -> str:
     return head + ET.tostring(root_el, encoding="unicode") + "\n"
 
 
-def write_urdf(robot: Robot, path, template=None) -> None:
+def write_urdf(robot: Robot, path: str | os.PathLike[str], template: str | os.PathLike[str] | None = None) -> None:
     """Write a robot as a URDF that :func:`load_urdf` reads back with the same kinematics.
 
     Parameters

@@ -17,6 +17,7 @@ where ``dphi`` is the orientation error in the measurement frame (``dR = [dphi]x
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -24,6 +25,13 @@ from . import _kernels
 from .._errors import InputError
 from ._motion import Motion
 from ._transforms import matrix_from_axis_angle, skew
+
+if TYPE_CHECKING:  # annotations only: _model imports this module
+    from collections.abc import Sequence
+
+    from numpy.typing import ArrayLike
+
+    from ._model import Robot
 
 _Z = np.array([0.0, 0.0, 1.0])
 
@@ -201,6 +209,12 @@ class _Rebound:
         self._compiled = compile_chain(robot, values, robot._compiled.structure)
 
 
+def _compiled_of(robot) -> _Compiled:
+    """The compiled chain of ``robot`` (or of a :func:`rebind`), which ``Robot`` types as
+    ``object``."""
+    return robot._compiled
+
+
 def rebind(robot, values):
     """``robot``'s chain at the parameter vector ``values`` (shape (E,)), cheaply; see
     :class:`_Rebound`. Forward kinematics and Jacobians of it equal those of
@@ -208,7 +222,7 @@ def rebind(robot, values):
     return _Rebound(robot, values)
 
 
-def check_joints(robot, q, *, name="q"):
+def check_joints(robot, q, *, name="q") -> tuple[np.ndarray, bool]:
     """Joints as a float array of shape (M, n); raises InputError on bad shape or values.
 
     Parameters
@@ -312,7 +326,7 @@ def _pack(R, p, single):
     return T[0] if single else T
 
 
-def _joints_for_kernel(robot, q):
+def _joints_for_kernel(robot, q) -> tuple[np.ndarray, bool]:
     """``q`` as a C-contiguous float array (M, n) and whether it was one configuration, for
     the compiled kernels (which check the values themselves); shape errors as
     :func:`check_joints`."""
@@ -329,7 +343,7 @@ def _not_finite(bad, name="q"):
     return InputError(f"{name}: row {bad} is not finite")
 
 
-def forward_kinematics(robot, q):
+def forward_kinematics(robot: Robot, q: ArrayLike) -> np.ndarray:
     """Pose of the measured frame, base and tool included.
 
     Parameters
@@ -347,7 +361,7 @@ def forward_kinematics(robot, q):
         q, single = check_joints(robot, q[0] if single else q)
         R, p = _walk(robot, q)
         return _pack(R, p, single)
-    comp = robot._compiled
+    comp = _compiled_of(robot)
     T = np.empty((q.shape[0], 4, 4))
     bad = kern.fk(comp.layout(kern)[0], comp.joint_rot, comp.joint_offset, q, T)
     if bad >= 0:
@@ -363,7 +377,7 @@ def positions(robot, q):
     return _walk(robot, q)[1].T
 
 
-def joint_frames(robot, q):
+def joint_frames(robot: Robot, q: ArrayLike) -> np.ndarray:
     """World frames after each joint's motion (and the base before the first).
 
     Parameters
@@ -376,7 +390,7 @@ def joint_frames(robot, q):
         ``[s]`` the frame after joint s's motion, ``[-1]`` the measured frame
     """
     q, _ = check_joints(robot, q)
-    unfold = robot._compiled.structure.unfold
+    unfold = _compiled_of(robot).structure.unfold
     out = []
 
     def visit(s, R, p):
@@ -394,7 +408,8 @@ def joint_frames(robot, q):
     return np.stack(out, axis=1)
 
 
-def identification_jacobian(robot, q, *, orientation=True, columns=None):
+def identification_jacobian(robot: Robot, q: ArrayLike, *, orientation: bool = True,
+                            columns: Sequence[int] | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Derivative of the measured pose by every parameter, analytic.
 
     Parameters
@@ -412,7 +427,7 @@ def identification_jacobian(robot, q, *, orientation=True, columns=None):
         ``dphi`` (rad) in the measurement frame, columns in ``robot.param_names`` order
         (``E`` is ``len(columns)`` where given)
     """
-    comp = robot._compiled
+    comp = _compiled_of(robot)
     st = comp.structure
     E = len(robot.elements)
     if columns is None:
@@ -474,7 +489,8 @@ def _jacobian_numpy(robot, q, orientation, groups):
     return _pack(R, p, False), np.ascontiguousarray(np.moveaxis(Jc, -1, 0))
 
 
-def random_configurations(robot, n, rng=None, *, limits=None):
+def random_configurations(robot: Robot, n: int, rng: np.random.Generator | int | None = None, *,
+                          limits: ArrayLike | None = None) -> np.ndarray:
     """Uniform joint values within the joint limits (infinite limits read as +-pi or +-1 m).
 
     Parameters

@@ -17,7 +17,9 @@ import hashlib
 import html
 import os
 import platform
+from collections.abc import Mapping
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -29,6 +31,10 @@ from ..calibration._trust import cv_text, predicted_text, sigma_line, verdict
 from . import _plot
 from ._numbers import HIGH_CORRELATION, axis_residuals, correlated_pairs, error_stats, pose_errors
 from .. import __version__
+
+if TYPE_CHECKING:
+    from ..calibration._identify import CalibrationResult
+    from ..formats._data import Measurements
 
 MM = 1e3
 DEG = np.degrees(1.0)
@@ -447,7 +453,9 @@ def render_report(result, *, holdout=None, data=None, provenance=None, cv=None) 
             f"<body><main>{''.join(body)}</main></body></html>\n")
 
 
-def write_report(path, result, *, holdout=None, data=None, provenance=None, cv=None) -> None:
+def write_report(path: str | os.PathLike[str], result: CalibrationResult, *, holdout: Measurements | None = None,
+                 data: Measurements | None = None, provenance: Mapping[str, Any] | None = None,
+                 cv: dict | None = None) -> None:
     """Write the calibration report: one self-contained HTML file, written atomically.
 
     Parameters
