@@ -3,13 +3,18 @@
 Public: each name in the ``__all__`` of ``kinecal`` and of its subpackages that is a function,
 and the public methods (properties, class and static methods included) of each class there.
 Every parameter but ``self``/``cls`` and the return need an annotation; mypy (``make lint``)
-checks that the annotations are right, this test that none is missing.
+checks that the annotations are right, this test that none is missing. Each ``__init__``
+names its exports twice, for the lazy import at run time and under ``if TYPE_CHECKING:`` for
+type checkers (so that ``kinecal.forward_kinematics`` is typed for a user's mypy, ``py.typed``):
+the two lists must agree.
 """
 
 from __future__ import annotations
 
+import ast
 import importlib
 import inspect
+from pathlib import Path
 
 LAYERS = ["model", "formats", "calibration", "plan", "compensation", "report", "cli"]
 # subpackages first: a name is reported by the subpackage it lives in (kinecal.model.Robot)
@@ -43,6 +48,9 @@ NOT_YET_ANNOTATED = {
     "kinecal.plan.read_joints",
     "kinecal.plan.write_joints",
 }
+
+# TEMPORARY: its __init__ is being rewritten with plan/; it gets the TYPE_CHECKING block then.
+NO_TYPED_EXPORTS_YET = {"kinecal.plan"}
 
 
 def _methods(cls):
@@ -116,3 +124,28 @@ def test_every_public_function_is_annotated():
     done = sorted(NOT_YET_ANNOTATED - set(offenders))
     assert not done, f"annotated now, or gone: remove from NOT_YET_ANNOTATED: {', '.join(done)}"
 
+
+
+def lazy_and_typed_exports(package):
+    """``(lazy, typed)``: the ``(module, name)`` pairs that ``package``'s ``__init__`` exports
+    through ``lazy_exports`` and those it imports under ``if TYPE_CHECKING:``."""
+    tree = ast.parse(Path(importlib.import_module(package).__file__).read_text(encoding="utf-8"))
+    call = next(n for n in ast.walk(tree) if isinstance(n, ast.Call)
+                and getattr(n.func, "id", None) == "lazy_exports")
+    lazy = {(module, name) for module, names in ast.literal_eval(call.args[1]).items() for name in names}
+    typed = {("." * node.level + (node.module or ""), alias.name)
+             for block in tree.body if isinstance(block, ast.If) and getattr(block.test, "id", None) == "TYPE_CHECKING"
+             for node in block.body if isinstance(node, ast.ImportFrom) for alias in node.names}
+    return lazy, typed
+
+
+def test_type_checkers_see_the_names_the_package_exports():
+    wrong = []
+    for package in PACKAGES:
+        lazy, typed = lazy_and_typed_exports(package)
+        if package in NO_TYPED_EXPORTS_YET:
+            assert not typed, f"{package} has its TYPE_CHECKING block: remove it from NO_TYPED_EXPORTS_YET"
+            continue
+        wrong += [f"{package}: lazy only: from {m} import {n}" for m, n in sorted(lazy - typed)]
+        wrong += [f"{package}: TYPE_CHECKING only: from {m} import {n}" for m, n in sorted(typed - lazy)]
+    assert not wrong, "\n".join(wrong)

@@ -30,6 +30,22 @@ __getattr__, __dir__, _NAMES = lazy_exports(__name__, {
     ".plan": ("plan_poses", "predict_accuracy"),
 })
 
+TYPE_CHECKING = False  # True for a type checker; no `typing` import: `kinecal --help` loads this
+if TYPE_CHECKING:  # the same names for type checkers (tests/test_public_api.py checks they agree)
+    from .formats import (KinecalWarning, Measurements, dumps_robot, hayati_from_dh, load_robot,
+                          load_urdf, read_measurements, save_robot, ur_robot, write_measurements,
+                          write_urdf)
+    from .calibration import (CalibrationResult, Identifiability, calibrate, candidate_parameters,
+                              cross_validate, dh_from_chain, evaluate, identifiability,
+                              predicted_position_std, predicted_workspace_error,
+                              random_configurations, random_robot, register_frames, residuals,
+                              row_errors, simulate_measurements, split_holdout)
+    from .model import (Convention, Element, JointType, Motion, Robot, dh_robot, dh_rows,
+                        forward_kinematics, identification_jacobian, joint_frames)
+    from .report import write_report
+    from .compensation import compensate
+    from .plan import plan_poses, predict_accuracy
+
 
 def builtin_names() -> list[str]:
     """Names of the built-in robots."""

@@ -5,3 +5,7 @@ from .._lazy import lazy_exports
 __getattr__, __dir__, __all__ = lazy_exports(__name__, {
     '._cli': ('main',),
 })
+
+TYPE_CHECKING = False  # True for a type checker; no `typing` import: `kinecal --help` loads this
+if TYPE_CHECKING:  # the same names for type checkers (tests/test_public_api.py checks they agree)
+    from ._cli import main

@@ -1,7 +1,12 @@
 """Compensation: corrected joint targets from a calibrated model, and fitting a controller's format."""
 
+from typing import TYPE_CHECKING
+
 from .._lazy import lazy_exports
 
 __getattr__, __dir__, __all__ = lazy_exports(__name__, {
     '._compensate': ('Compensation', 'compensate'),
 })
+
+if TYPE_CHECKING:  # the same names for type checkers (tests/test_public_api.py checks they agree)
+    from ._compensate import Compensation, compensate

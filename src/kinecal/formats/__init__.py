@@ -11,3 +11,13 @@ __getattr__, __dir__, __all__ = lazy_exports(__name__, {
     '._export': ('export_text',),
     '._points': ('Points', 'read_points'),
 })
+
+TYPE_CHECKING = False  # True for a type checker; no `typing` import: `kinecal --help` loads this
+if TYPE_CHECKING:  # the same names for type checkers (tests/test_public_api.py checks they agree)
+    from ._data import Measurements, read_measurements, write_measurements
+    from ._robotfile import dumps_robot, load_robot, save_robot
+    from ._urdf import load_urdf, write_urdf
+    from ._validate import KinecalWarning
+    from ._ur import hayati_from_dh, ur_robot
+    from ._export import export_text
+    from ._points import Points, read_points

@@ -1,5 +1,7 @@
 """The chain model and its kinematics: robots, elements, frames, kernels, built-in arms."""
 
+from typing import TYPE_CHECKING
+
 from .._lazy import lazy_exports
 
 __getattr__, __dir__, __all__ = lazy_exports(__name__, {
@@ -7,3 +9,8 @@ __getattr__, __dir__, __all__ = lazy_exports(__name__, {
     '._kinematics': ('forward_kinematics', 'identification_jacobian', 'joint_frames'),
     '._robots': ('BUILTIN',),
 })
+
+if TYPE_CHECKING:  # the same names for type checkers (tests/test_public_api.py checks they agree)
+    from ._model import Convention, Element, JointType, Motion, Robot, dh_robot, dh_rows
+    from ._kinematics import forward_kinematics, identification_jacobian, joint_frames
+    from ._robots import BUILTIN

@@ -1,7 +1,12 @@
 """The calibration report (HTML) and its pictures."""
 
+from typing import TYPE_CHECKING
+
 from .._lazy import lazy_exports
 
 __getattr__, __dir__, __all__ = lazy_exports(__name__, {
     '._report': ('write_report',),
 })
+
+if TYPE_CHECKING:  # the same names for type checkers (tests/test_public_api.py checks they agree)
+    from ._report import write_report
