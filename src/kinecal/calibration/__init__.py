@@ -1,5 +1,7 @@
 """Identification: residuals, identifiability, the solver, evaluation, error models, simulation and trust."""
 
+from typing import TYPE_CHECKING
+
 from .._lazy import lazy_exports
 
 __getattr__, __dir__, __all__ = lazy_exports(__name__, {
@@ -14,3 +16,16 @@ __getattr__, __dir__, __all__ = lazy_exports(__name__, {
     '._trials': ('summarise_trials', 'tracker_trial', 'uncertainty_trial'),
     '._trust': ('format_verdict', 'verdict'),
 })
+
+if TYPE_CHECKING:  # the same names for type checkers (tests/test_public_api.py checks they agree)
+    from ._identify import CalibrationResult, SECOND_LOOK_TOL, calibrate, register_frames
+    from ._identifiability import (ILL_CONDITIONED, Identifiability, identifiability, residuals,
+                                   row_errors)
+    from ._blocks import (BLOCK_KINDS, Block, OrientationBlock, PointBlock, block_residuals,
+                          blocks_for, parameter_names)
+    from ._evaluate import cross_validate, evaluate, split_holdout
+    from ._prediction import predicted_position_std, predicted_workspace_error
+    from ._errormodels import candidate_parameters, dh_from_chain, select_by_press
+    from ._simulate import random_configurations, random_robot, simulate_measurements
+    from ._trials import summarise_trials, tracker_trial, uncertainty_trial
+    from ._trust import format_verdict, verdict

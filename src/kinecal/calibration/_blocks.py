@@ -102,19 +102,20 @@ class PointBlock(Block):
 
     kind = "position"
 
-    def rows(self, data):
+    def rows(self, data: Any) -> slice | np.ndarray:
         return _mask_rows(getattr(data, "has_position", np.ones(len(data), dtype=bool)))
 
-    def sigma(self, data):
+    def sigma(self, data: Any) -> np.ndarray:
         return data.sigma_p[self.rows(data)]
 
-    def errors(self, data, T, J, own, jacobian=True):
+    def errors(self, data: Any, T: np.ndarray, J: np.ndarray | None, own: np.ndarray,
+               jacobian: bool = True) -> tuple:
         h = self.rows(data)
         e = T[h, :3, 3] - data.position[h]
         return e, (None if J is None else J[h, :3]), None
 
     @staticmethod
-    def present(data) -> bool:
+    def present(data: Any) -> bool:
         return bool(np.any(getattr(data, "has_position", True)))
 
 
@@ -127,19 +128,20 @@ class OrientationBlock(Block):
     unit = "rad"
     orientation = True
 
-    def rows(self, data):
+    def rows(self, data: Any) -> slice | np.ndarray:
         return _mask_rows(data.has_rotation)
 
-    def sigma(self, data):
+    def sigma(self, data: Any) -> np.ndarray:
         return data.sigma_r[self.rows(data)]
 
-    def errors(self, data, T, J, own, jacobian=True):
+    def errors(self, data: Any, T: np.ndarray, J: np.ndarray | None, own: np.ndarray,
+               jacobian: bool = True) -> tuple:
         h = self.rows(data)
         e = rotvec_from_matrix(T[h, :3, :3] @ np.swapaxes(data.rotation[h], 1, 2))
         return e, (None if J is None else left_jacobian_inverse(e) @ J[h, 3:]), None
 
     @staticmethod
-    def present(data) -> bool:
+    def present(data: Any) -> bool:
         return bool(data.n_rotation)
 
 

@@ -719,7 +719,7 @@ def _least_squares(pb, method, loss, max_iter):
                 return levenberg_marquardt(f, j, x0, ftol=1e-15, xtol=1e-15, gtol=1e-15,
                                            max_nfev=max_iter * (len(xs0) + 1))
             from scipy.optimize import least_squares  # robust losses: its trust region
-            return least_squares(f, x0, jac=j, method=m, x_scale="jac", loss=loss_, f_scale=f_scale,
+            return least_squares(f, x0, jac=j, method="trf", x_scale="jac", loss=loss_, f_scale=f_scale,
                                  ftol=1e-15, xtol=1e-15, gtol=1e-15, max_nfev=max_iter)
     sol = solve("linear", 1.0, xs0)
     nfev, njev = sol.nfev, (sol.njev or 0)

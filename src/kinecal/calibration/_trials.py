@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import warnings
+from typing import Any, Sequence
 
 import numpy as np
 
@@ -13,8 +14,9 @@ from ..formats._robotfile import load_robot
 from ._simulate import random_configurations, simulate_measurements, tracker_cell
 
 
-def tracker_trial(seed, *, poses=120, noise=0.025e-3, outliers=0, outlier_size=3e-3, held_out=500,
-                  robot="ur10e", **options):
+def tracker_trial(seed: int, *, poses: int = 120, noise: float = 0.025e-3, outliers: int = 0,
+                  outlier_size: float = 3e-3, held_out: int = 500, robot: str = "ur10e",
+                  **options: Any) -> dict:
     """One simulated tracker calibration (see :func:`kinecal.calibration._simulate.tracker_cell`).
 
     Calibrates with ``options`` (passed to :func:`kinecal.calibrate`) and with an oracle:
@@ -48,14 +50,15 @@ def tracker_trial(seed, *, poses=120, noise=0.025e-3, outliers=0, outlier_size=3
 
 
 # -- Monte Carlo of the uncertainty figures (docs/uncertainty.md) --------------------------------
-CASES = {  # robot, what calibrate holds, noise (m), the truth's joint and frame errors (m, rad)
+CASES: dict[str, dict[str, Any]] = {  # robot, what calibrate holds, noise (m), the truth's joint and frame errors (m, rad)
     "ur5": dict(robot="ur5-seed", fix=("base", "tool"), noise=0.02e-3),
     "ur10e": dict(robot="ur10e", fix=(), noise=0.025e-3),
 }
 
 
-def uncertainty_trial(seed, *, case="ur5", poses=60, outliers=0, outlier_size=5e-3, frozen=None,
-                      held_out=500, cv=0, **options):
+def uncertainty_trial(seed: int, *, case: str = "ur5", poses: int = 60, outliers: int = 0,
+                      outlier_size: float = 5e-3, frozen: int | None = None,
+                      held_out: int = 500, cv: int = 0, **options: Any) -> dict:
     """One replicate of a calibration whose truth is known, for the honesty of its figures.
 
     The truth perturbs the parameters that well-spread poses identify (0.3 mm, 0.03 deg on
@@ -116,7 +119,7 @@ def uncertainty_trial(seed, *, case="ur5", poses=60, outliers=0, outlier_size=5e
     return out
 
 
-def summarise_trials(trials, clean_real=None) -> dict:
+def summarise_trials(trials: Sequence[dict], clean_real: float | None = None) -> dict:
     """What replicates of :func:`uncertainty_trial` say about the figures' honesty.
 
     Returns

@@ -6,6 +6,11 @@ assumed noise) and a cross-validation (:func:`kinecal.calibration._evaluate.cros
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING, Sequence
+
+if TYPE_CHECKING:
+    from ._identify import CalibrationResult
+
 import numpy as np
 
 from ._identify import MIN_EQUATIONS_PER_PARAMETER
@@ -16,7 +21,7 @@ CV_CHECK = 1.5             # cross-validated rms over the fit's beyond this: the
 CV_BAD = 3.0
 
 
-def verdict(result, cv=None) -> tuple:
+def verdict(result: CalibrationResult, cv: dict | None = None) -> tuple:
     """One plain-language verdict on a calibration: ``"trust"``, ``"check"`` or
     ``"do not use"``, and why.
 
@@ -79,7 +84,7 @@ def verdict_line(result, cv=None) -> str:
     return format_verdict(*verdict(result, cv))
 
 
-def format_verdict(level, reasons) -> str:
+def format_verdict(level: str, reasons: Sequence[str]) -> str:
     return f"verdict: {level} ({'; '.join(reasons)})"
 
 

@@ -16,6 +16,10 @@ from pathlib import Path
 
 from ._format import _jsonable, dumps_json, format_table
 
+TYPE_CHECKING = False  # True for a type checker; no `typing` import: `kinecal --help` loads this
+if TYPE_CHECKING:  # annotations only: the command line imports the library lazily
+    from ..model._model import Robot
+
 
 # -- arguments shared by commands ---------------------------------------------------------------
 ROBOT_HELP = "built-in name (`kinecal robots`), robot YAML file or URDF file"
@@ -600,7 +604,7 @@ def _limits_cell(robot, i):
     return f"{lo * f:.1f} .. {hi * f:.1f}"
 
 
-def robot_table(robot) -> str:
+def robot_table(robot: Robot) -> str:
     """A robot's joint table with units (mm, deg), then its base and tool frames."""
     from ..model._model import Convention, FRAME_PARAMS, dh_rows
     kind = "chain" if robot.convention is Convention.CHAIN else f"{robot.convention.value} DH"

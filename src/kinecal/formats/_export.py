@@ -17,6 +17,7 @@ be the flange, which the layout has no place for.
 from __future__ import annotations
 
 import math
+import os
 from pathlib import Path
 
 import numpy as np
@@ -162,7 +163,7 @@ def mounting_from_robot(robot: Robot, nominal) -> dict:
     if robot.n_joints != len(nom):
         raise InputError(f"robot {robot.name!r} has {robot.n_joints} joints, the nominal {len(nom)}")
     rows = dh_from_hayati(robot, nom)
-    out = {"delta_theta": [], "delta_a": [], "delta_d": [], "delta_alpha": []}
+    out: dict[str, list[float]] = {"delta_theta": [], "delta_a": [], "delta_d": [], "delta_alpha": []}
     for r, n in zip(rows, nom):
         out["delta_theta"].append(math.remainder(r["theta"] - n["theta"], 2 * math.pi))
         out["delta_a"].append(float(r["a"] - n["a"]))
@@ -189,7 +190,7 @@ def dumps_mounting(deltas: dict, source="") -> str:
 
 
 # -- one entry point ----------------------------------------------------------------------------
-def export_text(robot: Robot, fmt: str, *, nominal=None) -> str:
+def export_text(robot: Robot, fmt: str, *, nominal: Robot | str | os.PathLike[str] | None = None) -> str:
     """The text of ``robot`` in format ``fmt`` (one of :data:`FORMATS`)."""
     if fmt == "ur-kinematics":
         return dumps_ur_kinematics(robot)

@@ -14,6 +14,7 @@ from __future__ import annotations
 import csv
 import io
 import math
+import os
 from dataclasses import dataclass
 
 import numpy as np
@@ -76,7 +77,8 @@ def _number(cell, decimal_comma):
     return v
 
 
-def read_points(path, *, delimiter=None, length_unit="m", text=None) -> Points:
+def read_points(path: str | os.PathLike[str], *, delimiter: str | None = None, length_unit: str = "m",
+                text: str | None = None) -> Points:
     """Labelled points from an instrument's file (see the module's docstring).
 
     Parameters
@@ -129,7 +131,8 @@ def read_points(path, *, delimiter=None, length_unit="m", text=None) -> Points:
     if not rows:
         raise InputError(f"{path}: no points after the header")
     width = max(cols + [label]) + 1
-    labels, xyz, lines, seen = [], [], [], {}
+    labels, xyz, lines = [], [], []
+    seen: dict[str, int] = {}
     for line, raw in rows:
         cells = _cells(raw, sep)
         if len(cells) < width:
@@ -168,12 +171,14 @@ def _pairs(log_path, header, body, points: Points, join: str):
         raise InputError(f"{log_path}: line 1: --join label needs a label column ({', '.join(LOG_LABEL_NAMES)}) "
                          "naming each row's point (or --join order)")
     index = {lb: i for i, lb in enumerate(points.labels)}
-    out, missing = [], []
+    out: list[int] = []
+    missing = []
     for line, row in body:
         lb = row[col].strip()
         if lb not in index:
             missing.append((line, lb))
-        out.append(index.get(lb))
+            continue
+        out.append(index[lb])
     if missing:
         line, lb = missing[0]
         raise InputError(f"{log_path}: line {line}: label {lb!r} has no point in {points.source}"

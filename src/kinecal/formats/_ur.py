@@ -25,7 +25,9 @@ from __future__ import annotations
 
 import ast
 import math
+import os
 import re
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -34,6 +36,9 @@ from ..model._kinematics import forward_kinematics, joint_jacobian, random_confi
 from ..model._model import Convention, JointType, Robot, dh_robot, dh_rows
 from ..model._transforms import common_normal
 from ._io import read_text
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
 
 DH_SECTION_KEYS = ("a", "d", "alpha")
 MOUNTING_KEYS = ("delta_theta", "delta_a", "delta_d", "delta_alpha")
@@ -126,7 +131,8 @@ def ur_dh_from_conf(urcontrol, calibration=None) -> dict:
             "robot_sub_type": hw.get("robot_sub_type")}
 
 
-def ur_robot(urcontrol, calibration=None, *, name="ur", limits=None, convert=True) -> Robot:
+def ur_robot(urcontrol: str | os.PathLike[str], calibration: str | os.PathLike[str] | None = None, *, name: str = "ur",
+             limits: ArrayLike | None = None, convert: bool = True) -> Robot:
     """The controller's model as a robot (``theta = reading + delta_theta``).
 
     With ``convert`` (default) links on nearly parallel axes are re-expressed with Hayati's
@@ -181,7 +187,7 @@ def _screw_about_z(D, where):
     phi = math.atan2(D[1, 0], D[0, 0])
     delta = D[2, 3]
     ref = np.eye(4)
-    ref[:3, :3] = [[math.cos(phi), -math.sin(phi), 0], [math.sin(phi), math.cos(phi), 0], [0, 0, 1]]
+    ref[:3, :3] = [[math.cos(phi), -math.sin(phi), 0.0], [math.sin(phi), math.cos(phi), 0.0], [0.0, 0.0, 1.0]]
     ref[2, 3] = delta
     if np.max(np.abs(D - ref)) > 1e-9 * max(1.0, abs(delta)):
         raise ComputationError(f"{where}: the frames do not share a joint axis (internal error)")
@@ -199,7 +205,7 @@ def _pick(cands, ref):
     return min(cands, key=score)
 
 
-def hayati_from_dh(robot: Robot, *, tol=PARALLEL_TOL) -> Robot:
+def hayati_from_dh(robot: Robot, *, tol: float = PARALLEL_TOL) -> Robot:
     """The same robot with every link on nearly parallel axes written with Hayati's ``beta``.
 
     For link ``i`` (``1 <= i < n``) whose axes ``z_{i-1}``, ``z_i`` are within ``tol``:
@@ -326,7 +332,7 @@ def check_same_fk(a: Robot, b: Robot, what, *, n=200, seed=0, tol=FK_TOL):
 PENDANT_STEPS = {"joint": math.radians(0.01), "length": 1e-5, "angle": 1e-3}
 
 
-def pendant_sigmas(robot: Robot, q, steps=None):
+def pendant_sigmas(robot: Robot, q: ArrayLike, steps: dict | None = None) -> tuple:
     """Per-row standard deviations of pendant readings from their display resolution.
 
     The pendant shows joints to 0.01 degree, X/Y/Z to 0.01 mm and the rotation vector to

@@ -33,6 +33,7 @@ reads back with :func:`load_urdf` with the same forward kinematics.
 from __future__ import annotations
 
 import math
+import os
 import warnings
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
@@ -118,7 +119,7 @@ def tilt_axes(u):
     axes least aligned with ``u``, made orthogonal to it."""
     u = np.asarray(u, dtype=float)
     order = np.argsort(np.abs(u), kind="stable")[:2]
-    out = []
+    out: list[np.ndarray] = []
     for i in sorted(order):
         e = np.eye(3)[i] - (np.eye(3)[i] @ u) * u
         for f in out:
@@ -139,11 +140,17 @@ def joint_elements(name, xyz, rpy, axis, joint_type, joint):
     out = [Element(f"{name}.{n}", m, tuple(AXES[a]), float(v)) for n, m, a, v in zip(
         ("x", "y", "z", "yaw", "pitch", "roll"), (Motion.TRANSLATION,) * 3 + (Motion.ROTATION,) * 3,
         ("x", "y", "z", "z", "y", "x"), vals)]
-    out += [Element(f"{name}.tilt{i}", Motion.ROTATION, tuple(float(v) for v in e), 0.0)
+    out += [Element(f"{name}.tilt{i}", Motion.ROTATION, _triple(e), 0.0)
             for i, e in enumerate(tilt_axes(axis), start=1)]
     motion = Motion.ROTATION if joint_type is JointType.REVOLUTE else Motion.TRANSLATION
-    out.append(Element(f"{name}.offset", motion, tuple(float(v) for v in axis), 0.0, joint))
+    out.append(Element(f"{name}.offset", motion, _triple(axis), 0.0, joint))
     return out
+
+
+def _triple(v) -> tuple[float, float, float]:
+    """The three numbers of an axis ``v``, shape (3,), as floats."""
+    x, y, z = (float(c) for c in v)
+    return x, y, z
 
 
 def _parse_joint(el, path):
@@ -188,7 +195,7 @@ def _parse_joint(el, path):
                      dict(cal.attrib) if cal is not None else None)
 
 
-def parse_urdf(path, text=None):
+def parse_urdf(path: str | os.PathLike, text: str | None = None) -> tuple:
     """The XML root and the joints of a URDF file.
 
     Returns
@@ -208,7 +215,7 @@ def parse_urdf(path, text=None):
     links = [l.get("name") for l in root.findall("link")]
     joints = [_parse_joint(j, path) for j in root.findall("joint")]
     declared = set(links)
-    children = {}
+    children: dict[str, UrdfJoint] = {}
     for j in joints:
         for role, link in (("parent", j.parent), ("child", j.child)):
             if link not in declared:
@@ -278,7 +285,8 @@ def _chain(path, joints, links, tip, root):
     return chain[::-1], link, tip
 
 
-def load_urdf(path, tip=None, root=None, *, text=None) -> Robot:
+def load_urdf(path: str | os.PathLike[str], tip: str | None = None, root: str | None = None, *,
+              text: str | None = None) -> Robot:
     """A robot from a URDF file: the chain from ``root`` to ``tip`` (see the module doc).
 
     Parameters
@@ -315,7 +323,9 @@ def load_urdf(path, tip=None, root=None, *, text=None) -> Robot:
         raise InputError(f"{path}: no movable joint between {root_link!r} and {tip_link!r}")
     elements = frame_elements("base")
     acc = np.eye(4)
-    names, types, limits = [], [], []
+    names: list[str] = []
+    types: list[JointType] = []
+    limits: list = []
     for j in chain:
         if j.type not in MOVABLE:
             acc = acc @ j.origin
@@ -394,7 +404,7 @@ def _fixed_joint(name, parent, child, T):
     return el
 
 
-def urdf_text(robot: Robot, template=None) -> str:
+def urdf_text(robot: Robot, template: str | os.PathLike | None = None) -> str:
     """The URDF text of :func:`write_urdf`."""
     base, origins, axes, tool = joint_origins(robot)
     if template is not None:
@@ -476,7 +486,7 @@ def urdf_text(robot: Robot, template=None) -> str:
     return head + ET.tostring(root_el, encoding="unicode") + "\n"
 
 
-def write_urdf(robot: Robot, path, template=None) -> None:
+def write_urdf(robot: Robot, path: str | os.PathLike[str], template: str | os.PathLike[str] | None = None) -> None:
     """Write a robot as a URDF that :func:`load_urdf` reads back with the same kinematics.
 
     Parameters

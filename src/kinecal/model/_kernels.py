@@ -30,10 +30,11 @@ import contextlib
 import importlib
 import math
 import os
+from typing import Any, Iterator
 
 import numpy as np
 
-_STATE = {"kernels": None, "tried": False, "prefer": "numba", "mode": None}
+_STATE: dict[str, Any] = {"kernels": None, "tried": False, "prefer": "numba", "mode": None}
 _HELPERS = ("_times_const", "_joint", "_walk_one", "_put_pose", "_bad_row")
 
 
@@ -47,7 +48,7 @@ def mode() -> str:
 
 
 @contextlib.contextmanager
-def preferring(kind: str):
+def preferring(kind: str) -> Iterator[None]:
     """Within the block, ``auto`` takes the path ``kind`` (``numba`` or ``numpy``); the command
     line prefers numpy (module docstring)."""
     before = _STATE["prefer"]
@@ -65,7 +66,7 @@ def wanted():
     return _STATE["kernels"] if _STATE["tried"] else kernels()
 
 
-def kernels():
+def kernels() -> Any:
     """The compiled kernels (a namespace of ``layout``, ``fk``, ``jacobian``), or ``None``
     where numba cannot be imported."""
     if _STATE["kernels"] is None and not _STATE["tried"]:

@@ -9,6 +9,11 @@ Conventions (see docs/conventions.md):
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
+
 import numpy as np
 
 _EPS = 1e-12
@@ -36,7 +41,7 @@ def skew(v):
     return K
 
 
-def matrix_from_axis_angle(axis, angle):
+def matrix_from_axis_angle(axis: ArrayLike, angle: ArrayLike) -> np.ndarray:
     """Rotation by ``angle`` about a fixed unit ``axis`` (Rodrigues).
 
     Parameters
@@ -55,7 +60,7 @@ def matrix_from_axis_angle(axis, angle):
     return np.eye(3) + s * K + (1.0 - c) * (K @ K)
 
 
-def matrix_from_rotvec(r):
+def matrix_from_rotvec(r: ArrayLike) -> np.ndarray:
     """Rotation matrices from rotation vectors.
 
     Parameters
@@ -76,7 +81,7 @@ def matrix_from_rotvec(r):
     return np.eye(3) + a[..., None, None] * K + b[..., None, None] * (K @ K)
 
 
-def rotvec_from_matrix(R):
+def rotvec_from_matrix(R: ArrayLike) -> np.ndarray:
     """Rotation vectors (the SO(3) log) of rotation matrices, robust near pi.
 
     Parameters
@@ -135,7 +140,7 @@ def left_jacobian_inverse(r):
     return np.eye(3) - 0.5 * K + coef[..., None, None] * (K @ K)
 
 
-def matrix_from_rpy(rpy):
+def matrix_from_rpy(rpy: ArrayLike) -> np.ndarray:
     """``R = Rz(yaw) Ry(pitch) Rx(roll)`` for ``rpy = [roll, pitch, yaw]``.
 
     Parameters

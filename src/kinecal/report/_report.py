@@ -17,7 +17,9 @@ import hashlib
 import html
 import os
 import platform
+from collections.abc import Mapping
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -30,6 +32,10 @@ from ..calibration._trust import cv_text, predicted_text, sigma_line, verdict
 from . import _plot
 from ._numbers import HIGH_CORRELATION, axis_residuals, correlated_pairs, error_stats, pose_errors
 from .. import __version__
+
+if TYPE_CHECKING:
+    from ..calibration._identify import CalibrationResult
+    from ..formats._data import Measurements
 
 MM = 1e3
 DEG = np.degrees(1.0)
@@ -455,7 +461,8 @@ def _kinds_section(result, data):
     return f'<section id="kinds"><h2>Kinds of measurement</h2>{html}</section>'
 
 
-def render_report(result, *, holdout=None, data=None, provenance=None, cv=None) -> str:
+def render_report(result: CalibrationResult, *, holdout: Measurements | None = None, data: Measurements | None = None,
+                  provenance: Mapping[str, Any] | None = None, cv: dict | None = None) -> str:
     """The report's HTML text (see :func:`write_report`)."""
     robot = result.robot
     n = len(result.errors_after)
@@ -482,7 +489,9 @@ def render_report(result, *, holdout=None, data=None, provenance=None, cv=None) 
             f"<body><main>{''.join(body)}</main></body></html>\n")
 
 
-def write_report(path, result, *, holdout=None, data=None, provenance=None, cv=None) -> None:
+def write_report(path: str | os.PathLike[str], result: CalibrationResult, *, holdout: Measurements | None = None,
+                 data: Measurements | None = None, provenance: Mapping[str, Any] | None = None,
+                 cv: dict | None = None) -> None:
     """Write the calibration report: one self-contained HTML file, written atomically.
 
     Parameters
