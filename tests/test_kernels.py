@@ -154,3 +154,39 @@ def test_a_path_gives_the_same_bits_whichever_path_made_the_robot(compiled):
                     a = kinecal.identification_jacobian(made["numba"][i], q)
                     b = kinecal.identification_jacobian(made["numpy"][i], q)
                     assert np.array_equal(a[0], b[0]) and np.array_equal(a[1], b[1]), (robot.name, kind)
+
+
+def test_the_compiled_sine_and_cosine_agree_with_numpy(compiled):
+    """The branch-free sine and cosine the block kernel vectorises (``_kernels._sincos``):
+    within a few ulp of numpy's on joint angles, at the quadrant boundaries, and beyond the
+    reduction's range (where it takes libm's)."""
+    rng = np.random.default_rng(4)
+    k = np.arange(-40, 41)
+    v = np.concatenate([rng.uniform(-4 * np.pi, 4 * np.pi, 20_000), rng.uniform(-1e5, 1e5, 2_000),
+                        k * (np.pi / 4), np.nextafter(k * (np.pi / 2), np.inf), np.nextafter(k * (np.pi / 2), -np.inf),
+                        [0.0, -0.0, 1e-300, _kernels._NEAR, -_kernels._NEAR, 2e5, -3e9, 1e15]])
+    got = np.array([_kernels._sincos(x) for x in v])
+    np.testing.assert_allclose(got[:, 0], np.sin(v), rtol=0, atol=1e-15)
+    np.testing.assert_allclose(got[:, 1], np.cos(v), rtol=0, atol=1e-15)
+
+
+def test_a_pose_does_not_depend_on_the_batch_it_came_in(compiled):
+    """Blocks of ``_LANES`` configurations run in SIMD lanes, the rest one at a time: the same
+    operations, so each pose is bit for bit the pose of its configuration alone, and within
+    1e-12 of the numpy path (revolute and prismatic joints, an angle past the reduction's range
+    in one block)."""
+    rng = np.random.default_rng(5)
+    L = _kernels._LANES
+    for robot in _robots(rng)[1::2] + [kinecal.load_robot("ur5e")]:
+        q = kinecal.random_configurations(robot, 2 * L + 5, rng)
+        q[L + 3, 0] = 3e5  # revolute or prismatic: the block still matches the single pose
+        with _kernels.preferring("numba"):
+            batch = kinecal.forward_kinematics(robot, q)
+            alone = np.array([kinecal.forward_kinematics(robot, qi) for qi in q])
+            shifted = kinecal.forward_kinematics(robot, q[3:])
+        assert np.array_equal(batch, alone), robot.name
+        assert np.array_equal(batch[3:], shifted), robot.name
+        with _kernels.preferring("numpy"):
+            slow = kinecal.forward_kinematics(robot, q)
+        np.testing.assert_allclose(batch, slow, rtol=0, atol=1e-12 * max(1.0, np.abs(slow).max()),
+                                   err_msg=robot.name)

@@ -1,8 +1,11 @@
 """Compiled kernels of the chain: its numeric layout, forward kinematics, the Jacobian.
 
-Each kernel is a plain Python function of arrays, written with scalar loops, that numba
-compiles (``njit(cache=True)``: compiled once per machine, then loaded from numba's on-disk
-cache) the first time it is needed. Where numba is not installed, or ``KINECAL_KERNEL=numpy``
+Each kernel is a plain Python function of arrays, written with loops, that numba compiles
+(``njit(cache=True)``: compiled once per machine, then loaded from numba's on-disk cache) the
+first time it is needed. Forward kinematics runs blocks of configurations in SIMD lanes
+(structure of arrays, the batch innermost, a branch-free sine and cosine that LLVM
+vectorises: :func:`_fk_block`, :func:`_sincos_near`); the layout and the Jacobian run one
+configuration at a time. Where numba is not installed, or ``KINECAL_KERNEL=numpy``
 is set, :func:`kernels` returns ``None`` and ``_kinematics`` runs its vectorised numpy path,
 which gives the same numbers to 1e-12 (``tests/test_kernels.py``).
 
@@ -34,7 +37,8 @@ import os
 import numpy as np
 
 _STATE = {"kernels": None, "tried": False, "prefer": "numba", "mode": None}
-_HELPERS = ("_times_const", "_joint", "_walk_one", "_put_pose", "_bad_row")
+_HELPERS = ("_sincos_near", "_sincos", "_times_const", "_joint", "_walk_one", "_put_pose", "_bad_row",
+            "_fk_one", "_fk_block", "_put_block")
 
 
 def mode() -> str:
@@ -89,6 +93,48 @@ class _Kernels:
         self.layout, self.fk, self.jacobian = layout, fk, jacobian
 
 
+# -- sine and cosine, the same bits in a SIMD lane and in scalar code -----------------------
+# libm's sin and cos are calls the compiler cannot vectorise (and numpy's float64 ones are
+# scalar too: 40-60 ns a pair here). ``_sincos_near`` is fdlibm's method without its branches:
+# the nearest multiple n of pi/2 taken off in three parts (Cody-Waite; each ``n * _PIO2_k``
+# exact for |n| < 2**20), fdlibm's polynomials of sine and cosine on |r| <= pi/4, the quadrant
+# chosen by selects. Within 2.3e-16 of libm's sin and cos for |v| <= _NEAR (tests/test_kernels.py);
+# beyond it (no joint turns that far) libm's. No fast-math: a lane gives the bits scalar code
+# gives, so a configuration's pose does not depend on the batch it came in.
+_NEAR = 1.0e5
+_INV_PIO2 = 6.36619772367581382433e-01
+_PIO2_1 = 1.57079632673412561417e+00  # first 33 bits of pi/2
+_PIO2_2 = 6.07710050630396597660e-11  # next 33 bits
+_PIO2_3 = 2.02226624871116645580e-21  # next 33 bits
+_S1, _S2, _S3 = -1.66666666666666324348e-01, 8.33333333332248946124e-03, -1.98412698298579493134e-04
+_S4, _S5, _S6 = 2.75573137070700676789e-06, -2.50507602534068634195e-08, 1.58969099521155010221e-10
+_C1, _C2, _C3 = 4.16666666666666019037e-02, -1.38888888888741095749e-03, 2.48015872894767294178e-05
+_C4, _C5, _C6 = -2.75573143513906633035e-07, 2.08757232129817482790e-09, -1.13596475577881948265e-11
+
+
+def _sincos_near(v):
+    """``sin v, cos v`` for ``|v| <= _NEAR``, branch-free (the comment above)."""
+    n = math.floor(v * _INV_PIO2 + 0.5)
+    r = ((v - n * _PIO2_1) - n * _PIO2_2) - n * _PIO2_3
+    z = r * r
+    s = r + r * z * (_S1 + z * (_S2 + z * (_S3 + z * (_S4 + z * (_S5 + z * _S6)))))
+    c = (1.0 - 0.5 * z) + z * z * (_C1 + z * (_C2 + z * (_C3 + z * (_C4 + z * (_C5 + z * _C6)))))
+    k = n - 4.0 * math.floor(0.25 * n)  # the quadrant, 0 to 3
+    odd = k - 2.0 * math.floor(0.5 * k) == 1.0
+    sn = c if odd else s
+    cs = s if odd else c
+    sn = -sn if k >= 2.0 else sn
+    cs = -cs if (k == 1.0) | (k == 2.0) else cs
+    return sn, cs
+
+
+def _sincos(v):
+    """``sin v, cos v`` for any finite ``v``: :func:`_sincos_near`, libm's beyond ``_NEAR``."""
+    if abs(v) > _NEAR:
+        return math.sin(v), math.cos(v)
+    return _sincos_near(v)
+
+
 # -- the kernels: plain Python, compiled by numba ---------------------------------------------
 # A frame is held as ``A (3, 4)``: rotation ``A[:, :3]``, origin ``A[:, 3]``.
 
@@ -103,12 +149,8 @@ def _times_const(A, C, out):
 
 def _joint(A, v, rot):
     """``A <- A @ Rz(v)`` (rot) or ``A @ Tz(v)``, in place."""
-    if rot:  # sine and cosine from one tangent of the half angle, as the numpy path
-        t = math.tan(0.5 * v)
-        t2 = t * t
-        d = 1.0 / (1.0 + t2)
-        s = 2.0 * t * d
-        c = (1.0 - t2) * d
+    if rot:
+        s, c = _sincos(v)
         for i in range(3):
             r0, r1 = A[i, 0], A[i, 1]
             A[i, 0] = c * r0 + s * r1
@@ -168,52 +210,132 @@ def _bad_row(q):
     return -1
 
 
+def _fk_one(consts, jrot, joff, q, m, out):
+    """``out[m]``, the pose of configuration ``q[m]``, in scalar code: the frame is twelve
+    scalars (the walk of :func:`_walk_one` without its visits), which the compiler keeps in
+    registers; the operations, in their order, of :func:`_fk_block`'s lanes."""
+    n = jrot.shape[0]
+    C = consts[0]
+    a00, a01, a02, a03 = C[0, 0], C[0, 1], C[0, 2], C[0, 3]
+    a10, a11, a12, a13 = C[1, 0], C[1, 1], C[1, 2], C[1, 3]
+    a20, a21, a22, a23 = C[2, 0], C[2, 1], C[2, 2], C[2, 3]
+    for s in range(n):
+        v = q[m, s] + joff[s]
+        if jrot[s]:  # [A] @ Rz(v)
+            sn, cs = _sincos(v)
+            a00, a01 = cs * a00 + sn * a01, cs * a01 - sn * a00
+            a10, a11 = cs * a10 + sn * a11, cs * a11 - sn * a10
+            a20, a21 = cs * a20 + sn * a21, cs * a21 - sn * a20
+        else:  # [A] @ Tz(v)
+            a03 += a02 * v
+            a13 += a12 * v
+            a23 += a22 * v
+        C = consts[s + 1]  # [A] @ C
+        a00, a01, a02, a03 = (a00 * C[0, 0] + a01 * C[1, 0] + a02 * C[2, 0],
+                              a00 * C[0, 1] + a01 * C[1, 1] + a02 * C[2, 1],
+                              a00 * C[0, 2] + a01 * C[1, 2] + a02 * C[2, 2],
+                              a00 * C[0, 3] + a01 * C[1, 3] + a02 * C[2, 3] + a03)
+        a10, a11, a12, a13 = (a10 * C[0, 0] + a11 * C[1, 0] + a12 * C[2, 0],
+                              a10 * C[0, 1] + a11 * C[1, 1] + a12 * C[2, 1],
+                              a10 * C[0, 2] + a11 * C[1, 2] + a12 * C[2, 2],
+                              a10 * C[0, 3] + a11 * C[1, 3] + a12 * C[2, 3] + a13)
+        a20, a21, a22, a23 = (a20 * C[0, 0] + a21 * C[1, 0] + a22 * C[2, 0],
+                              a20 * C[0, 1] + a21 * C[1, 1] + a22 * C[2, 1],
+                              a20 * C[0, 2] + a21 * C[1, 2] + a22 * C[2, 2],
+                              a20 * C[0, 3] + a21 * C[1, 3] + a22 * C[2, 3] + a23)
+    o = out[m]
+    o[0, 0], o[0, 1], o[0, 2], o[0, 3] = a00, a01, a02, a03
+    o[1, 0], o[1, 1], o[1, 2], o[1, 3] = a10, a11, a12, a13
+    o[2, 0], o[2, 1], o[2, 2], o[2, 3] = a20, a21, a22, a23
+    o[3, 0], o[3, 1], o[3, 2], o[3, 3] = 0.0, 0.0, 0.0, 1.0
+
+
+# A block of _LANES configurations, structure of arrays: one flat buffer ``W (15 * _LANES,)``
+# holds the frame's twelve entries (row-major 3 x 4, entry k at ``W[k*L : (k+1)*L]``), the
+# joint's value, sine and cosine (rows 12, 13, 14), the batch innermost. Every loop below runs
+# over the lanes with a constant trip count and constant offsets into one buffer, so LLVM
+# proves the rows apart and vectorises it (AVX2: 4 lanes an instruction); 64 lanes keep it
+# from unrolling the loops fully instead (16 did, and were not vectorised) and the buffer
+# (7.5 kB) in L1.
+_LANES = 64
+_V, _SN, _CS = 12, 13, 14
+
+
+def _fk_block(consts, jrot, joff, q, m0, W):
+    """The poses of ``q[m0 : m0 + _LANES]`` into ``W`` (the comment above), each lane by the
+    operations of :func:`_fk_one`."""
+    L = _LANES
+    n = jrot.shape[0]
+    C = consts[0]
+    for k in range(12):
+        c = C[k // 4, k % 4]
+        for b in range(L):
+            W[k * L + b] = c
+    for s in range(n):
+        o = joff[s]
+        for b in range(L):
+            W[_V * L + b] = q[m0 + b, s] + o
+        if jrot[s]:  # [A] @ Rz(v)
+            far = False
+            for b in range(L):
+                far |= abs(W[_V * L + b]) > _NEAR
+            if far:
+                for b in range(L):
+                    W[_SN * L + b], W[_CS * L + b] = _sincos(W[_V * L + b])
+            else:
+                for b in range(L):
+                    W[_SN * L + b], W[_CS * L + b] = _sincos_near(W[_V * L + b])
+            for r in range(3):
+                for b in range(L):
+                    sn, cs = W[_SN * L + b], W[_CS * L + b]
+                    a0, a1 = W[4 * r * L + b], W[(4 * r + 1) * L + b]
+                    W[4 * r * L + b] = cs * a0 + sn * a1
+                    W[(4 * r + 1) * L + b] = cs * a1 - sn * a0
+        else:  # [A] @ Tz(v)
+            for r in range(3):
+                for b in range(L):
+                    W[(4 * r + 3) * L + b] += W[(4 * r + 2) * L + b] * W[_V * L + b]
+        C = consts[s + 1]  # [A] @ C
+        c00, c01, c02, c03 = C[0, 0], C[0, 1], C[0, 2], C[0, 3]
+        c10, c11, c12, c13 = C[1, 0], C[1, 1], C[1, 2], C[1, 3]
+        c20, c21, c22, c23 = C[2, 0], C[2, 1], C[2, 2], C[2, 3]
+        for b in range(L):
+            for r in range(3):
+                i = 4 * r * L + b
+                a0, a1, a2, a3 = W[i], W[i + L], W[i + 2 * L], W[i + 3 * L]
+                W[i] = a0 * c00 + a1 * c10 + a2 * c20
+                W[i + L] = a0 * c01 + a1 * c11 + a2 * c21
+                W[i + 2 * L] = a0 * c02 + a1 * c12 + a2 * c22
+                W[i + 3 * L] = a0 * c03 + a1 * c13 + a2 * c23 + a3
+
+
+def _put_block(W, out, m0):
+    """``out[m0 : m0 + _LANES]`` from the frames of the block ``W``."""
+    L = _LANES
+    for b in range(L):
+        o = out[m0 + b]
+        for k in range(12):
+            o[k // 4, k % 4] = W[k * L + b]
+        o[3, 0], o[3, 1], o[3, 2], o[3, 3] = 0.0, 0.0, 0.0, 1.0
+
+
 def fk_kernel(consts, jrot, joff, q, out):
     """Poses ``out (M, 4, 4)`` of joints ``q (M, n)``; returns the first non-finite row of
-    ``q`` (nothing written) or -1. The frame is twelve scalars (the walk of
-    :func:`_walk_one` without its visits), which the compiler keeps in registers."""
+    ``q`` (nothing written) or -1. Blocks of ``_LANES`` configurations in SIMD lanes
+    (:func:`_fk_block`), the rest one at a time (:func:`_fk_one`): the same operations, so the
+    same bits whichever way a configuration went."""
     bad = _bad_row(q)
     if bad >= 0:
         return bad
-    n = jrot.shape[0]
-    for m in range(q.shape[0]):
-        C = consts[0]
-        a00, a01, a02, a03 = C[0, 0], C[0, 1], C[0, 2], C[0, 3]
-        a10, a11, a12, a13 = C[1, 0], C[1, 1], C[1, 2], C[1, 3]
-        a20, a21, a22, a23 = C[2, 0], C[2, 1], C[2, 2], C[2, 3]
-        for s in range(n):
-            v = q[m, s] + joff[s]
-            if jrot[s]:  # [A] @ Rz(v), sine and cosine from the half-angle tangent
-                t = math.tan(0.5 * v)
-                t2 = t * t
-                d = 1.0 / (1.0 + t2)
-                sn = 2.0 * t * d
-                cs = (1.0 - t2) * d
-                a00, a01 = cs * a00 + sn * a01, cs * a01 - sn * a00
-                a10, a11 = cs * a10 + sn * a11, cs * a11 - sn * a10
-                a20, a21 = cs * a20 + sn * a21, cs * a21 - sn * a20
-            else:  # [A] @ Tz(v)
-                a03 += a02 * v
-                a13 += a12 * v
-                a23 += a22 * v
-            C = consts[s + 1]  # [A] @ C
-            a00, a01, a02, a03 = (a00 * C[0, 0] + a01 * C[1, 0] + a02 * C[2, 0],
-                                  a00 * C[0, 1] + a01 * C[1, 1] + a02 * C[2, 1],
-                                  a00 * C[0, 2] + a01 * C[1, 2] + a02 * C[2, 2],
-                                  a00 * C[0, 3] + a01 * C[1, 3] + a02 * C[2, 3] + a03)
-            a10, a11, a12, a13 = (a10 * C[0, 0] + a11 * C[1, 0] + a12 * C[2, 0],
-                                  a10 * C[0, 1] + a11 * C[1, 1] + a12 * C[2, 1],
-                                  a10 * C[0, 2] + a11 * C[1, 2] + a12 * C[2, 2],
-                                  a10 * C[0, 3] + a11 * C[1, 3] + a12 * C[2, 3] + a13)
-            a20, a21, a22, a23 = (a20 * C[0, 0] + a21 * C[1, 0] + a22 * C[2, 0],
-                                  a20 * C[0, 1] + a21 * C[1, 1] + a22 * C[2, 1],
-                                  a20 * C[0, 2] + a21 * C[1, 2] + a22 * C[2, 2],
-                                  a20 * C[0, 3] + a21 * C[1, 3] + a22 * C[2, 3] + a23)
-        o = out[m]
-        o[0, 0], o[0, 1], o[0, 2], o[0, 3] = a00, a01, a02, a03
-        o[1, 0], o[1, 1], o[1, 2], o[1, 3] = a10, a11, a12, a13
-        o[2, 0], o[2, 1], o[2, 2], o[2, 3] = a20, a21, a22, a23
-        o[3, 0], o[3, 1], o[3, 2], o[3, 3] = 0.0, 0.0, 0.0, 1.0
+    M = q.shape[0]
+    full = M - M % _LANES
+    if full:
+        W = np.empty(15 * _LANES)
+        for m0 in range(0, full, _LANES):
+            _fk_block(consts, jrot, joff, q, m0, W)
+            _put_block(W, out, m0)
+    for m in range(full, M):
+        _fk_one(consts, jrot, joff, q, m, out)
     return -1
 
 
