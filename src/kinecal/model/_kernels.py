@@ -202,7 +202,16 @@ def _put_pose(F, out, m):
 
 
 def _bad_row(q):
-    """The first row of ``q`` with a value that is not finite, else -1."""
+    """The first row of ``q`` (C-contiguous) with a value that is not finite, else -1. The
+    first pass has no early exit (``x - x`` is NaN exactly where ``x`` is not finite), so it
+    is vectorised; only a bad ``q`` is searched row by row."""
+    flat = q.reshape(q.size)
+    bad = False
+    for i in range(flat.shape[0]):
+        t = flat[i] - flat[i]
+        bad |= t != t
+    if not bad:
+        return -1
     for m in range(q.shape[0]):
         for j in range(q.shape[1]):
             if not math.isfinite(q[m, j]):
@@ -285,16 +294,19 @@ def _fk_block(consts, jrot, joff, q, m0, W):
             else:
                 for b in range(L):
                     W[_SN * L + b], W[_CS * L + b] = _sincos_near(W[_V * L + b])
-            for r in range(3):
-                for b in range(L):
-                    sn, cs = W[_SN * L + b], W[_CS * L + b]
-                    a0, a1 = W[4 * r * L + b], W[(4 * r + 1) * L + b]
-                    W[4 * r * L + b] = cs * a0 + sn * a1
-                    W[(4 * r + 1) * L + b] = cs * a1 - sn * a0
+            for b in range(L):
+                sn, cs = W[_SN * L + b], W[_CS * L + b]
+                for r in range(3):
+                    i = 4 * r * L + b
+                    a0, a1 = W[i], W[i + L]
+                    W[i] = cs * a0 + sn * a1
+                    W[i + L] = cs * a1 - sn * a0
         else:  # [A] @ Tz(v)
-            for r in range(3):
-                for b in range(L):
-                    W[(4 * r + 3) * L + b] += W[(4 * r + 2) * L + b] * W[_V * L + b]
+            for b in range(L):
+                v = W[_V * L + b]
+                for r in range(3):
+                    i = 4 * r * L + b
+                    W[i + 3 * L] += W[i + 2 * L] * v
         C = consts[s + 1]  # [A] @ C
         c00, c01, c02, c03 = C[0, 0], C[0, 1], C[0, 2], C[0, 3]
         c10, c11, c12, c13 = C[1, 0], C[1, 1], C[1, 2], C[1, 3]
