@@ -67,6 +67,11 @@ def header(title: str) -> None:
 def best(f, *, repeat=5, min_time=0.05, max_number=10000) -> float:
     """Best seconds per call of ``f()`` over ``repeat`` repeats of ``number`` calls each,
     ``number`` chosen so that one repeat lasts about ``min_time`` (at least one call)."""
+    return min(spread(f, repeat=repeat, min_time=min_time, max_number=max_number))
+
+
+def spread(f, *, repeat=5, min_time=0.05, max_number=10000) -> list:
+    """Seconds per call of ``f()`` in each of ``repeat`` repeats (as :func:`best`)."""
     t0 = time.perf_counter()
     f()
     once = time.perf_counter() - t0
@@ -77,7 +82,18 @@ def best(f, *, repeat=5, min_time=0.05, max_number=10000) -> float:
         for _ in range(number):
             f()
         times.append((time.perf_counter() - t0) / number)
-    return min(times)
+    return times
+
+
+def alternating(fs: dict, rounds=5, **kw) -> dict:
+    """Seconds per call of each ``fs[name]()`` in each of ``rounds`` rounds, the functions
+    taking turns within a round (one repeat of :func:`spread` each), so that a change in the
+    machine's load falls on all of them: paired ratios round by round."""
+    out = {name: [] for name in fs}
+    for _ in range(rounds):
+        for name, f in fs.items():
+            out[name] += spread(f, repeat=1, **kw)
+    return out
 
 
 def peer(module: str):

@@ -14,12 +14,17 @@ import numpy as np
 
 from kinecal.model import _kernels
 
+try:  # optional: fk_threads says so where it is missing
+    import numba
+except ImportError:
+    numba = None
+
 _DRIVER = {}
 
 
 def fk_threads(robot, q, threads):
     """Poses ``(M, 4, 4)`` of ``q (M, n)`` on ``threads`` numba threads (``q`` finite)."""
-    numba = _compiled_driver()
+    _compiled_driver()
     numba.set_num_threads(threads)
     comp = robot._compiled
     q = np.ascontiguousarray(q, dtype=float)
@@ -29,13 +34,14 @@ def fk_threads(robot, q, threads):
 
 
 def max_threads():
-    return _compiled_driver().config.NUMBA_NUM_THREADS
+    """The threads numba can run here (its default: the CPUs)."""
+    _compiled_driver()
+    return numba.config.NUMBA_NUM_THREADS
 
 
 def _compiled_driver():
-    import numba
     if "fk" not in _DRIVER:
-        if _kernels.kernels() is None:
+        if numba is None or _kernels.kernels() is None:
             raise RuntimeError("numba is not installed: pip install -e '.[fast]'")
         block, put, one, L = _kernels._fk_block, _kernels._put_block, _kernels._fk_one, _kernels._LANES
 
@@ -50,4 +56,3 @@ def _compiled_driver():
             for m in range(blocks * L, M):
                 one(consts, jrot, joff, q, m, out)
         _DRIVER["fk"] = fk
-    return numba

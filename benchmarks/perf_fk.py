@@ -9,14 +9,19 @@ Robots:
   ``base_footprint`` to ``wrist_ft_tool_link``, read by ``kinecal.formats._urdf.load_urdf`` and by
   ``pinocchio.buildModelFromUrdf`` (reduced to the eight chain joints, the rest locked at 0).
 
-kinecal is called once on the batch ``(M, n)``, on its compiled path (numba) and on its numpy
-path (``kinecal numpy path``), in the same process; Pinocchio once per configuration
-(``forwardKinematics`` + ``updateFramePlacement``, results copied into one ``(M, 4, 4)``
-array, as a user would); ``ETS.eval`` on the batch; ``DHRobot.fkine`` on the batch (it
-loops inside). Poses: the largest entry-wise difference to Pinocchio's over all M poses.
+kinecal is called once on the batch ``(M, n)``, on its compiled path (numba, one thread, as
+the library runs) and on its numpy path (``kinecal numpy path``), in the same process; from
+``_LANES`` configurations on, also the same block kernel on two numba threads
+(``benchmarks/_threads.py``, benchmark only: ``kinecal 2 threads``); Pinocchio once per
+configuration on one thread (``forwardKinematics`` + ``updateFramePlacement``, results copied
+into one ``(M, 4, 4)`` array, as a user would); ``ETS.eval`` on the batch; ``DHRobot.fkine`` on
+the batch (it loops inside). kinecal's paths and Pinocchio take turns in ``--rounds`` rounds
+(``_bench.alternating``): each time is printed as min / median over the rounds, and the
+ratios as the ratio of the minima / the median of the ratios within a round. Poses: the
+largest entry-wise difference to Pinocchio's over all M poses.
 
     .venv/bin/python benchmarks/perf_fk.py            # the table in docs/performance.md
-    .venv/bin/python benchmarks/perf_fk.py --sizes 1,1000
+    .venv/bin/python benchmarks/perf_fk.py --sizes 1,1000 --rounds 3
 """
 
 from __future__ import annotations
@@ -28,6 +33,7 @@ from pathlib import Path
 import numpy as np
 
 import _bench as B
+import _threads
 import kinecal
 from kinecal.model import _kernels
 from kinecal.formats import load_urdf, write_urdf
@@ -45,6 +51,23 @@ def pinocchio_fk(pin, model, frame_id):
             out[i] = pin.updateFramePlacement(model, data, frame_id).homogeneous
         return out
     return fk
+
+
+def numpy_path(robot, q):
+    with _kernels.preferring("numpy"):
+        return kinecal.forward_kinematics(robot, q)
+
+
+def spread(times):
+    """``min / median`` of seconds."""
+    return f"{B.fmt_time(min(times))} / {B.fmt_time(float(np.median(times)))}"
+
+
+def ratios(slow, fast):
+    """``a / b`` of two tools' times in the same rounds: the ratio of the minima, then the
+    median of the ratios round by round."""
+    paired = np.median(np.asarray(slow) / np.asarray(fast))
+    return f"{B.ratio(min(slow) / min(fast))} / {B.ratio(paired)}"
 
 
 def pinocchio_chain(pin, urdf, joints, tip):
@@ -72,6 +95,7 @@ def cases(tmp: Path):
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--sizes", default="1,1000,100000")
+    ap.add_argument("--rounds", type=int, default=7, help="rounds in which kinecal and Pinocchio take turns")
     args = ap.parse_args(argv)
     sizes = [int(s) for s in args.sizes.split(",")]
     B.quiet()
@@ -82,7 +106,8 @@ def main(argv=None):
           f"roboticstoolbox-python {B.version('roboticstoolbox-python') if rtb else rtb_why}\n")
     rows = []
     worst = worst_paths = 0.0
-    if _kernels.kernels() is None:
+    compiled = _kernels.kernels() is not None
+    if not compiled:
         print("numba is not installed: both kinecal columns are its numpy path\n")
     with tempfile.TemporaryDirectory() as tmpdir:
         for name, robot, urdf, tip, dh in cases(Path(tmpdir)):
@@ -99,20 +124,28 @@ def main(argv=None):
             for M in sizes:
                 q = kinecal.random_configurations(robot, M, SEED + M)
                 qk = q[0] if M == 1 else q
-                with _kernels.preferring("numba"):
-                    t_k = B.best(lambda: kinecal.forward_kinematics(robot, qk))
-                    T_k = kinecal.forward_kinematics(robot, q)
-                with _kernels.preferring("numpy"):
-                    t_np = B.best(lambda: kinecal.forward_kinematics(robot, qk), repeat=3 if M > 10000 else 5)
-                    worst_paths = max(worst_paths, float(np.abs(kinecal.forward_kinematics(robot, q) - T_k).max()))
-                row = [name, f"{M:,}", B.fmt_time(t_k), B.fmt_time(t_np)]
+                fs = {"k": lambda: kinecal.forward_kinematics(robot, qk)}
+                threads = compiled and M >= _kernels._LANES and _threads.max_threads() >= 2
+                if threads:
+                    fs["k2"] = lambda: _threads.fk_threads(robot, q, 2)
+                fs["np"] = lambda: numpy_path(robot, qk)
                 if fk_pin:
-                    t_p = B.best(lambda: fk_pin(q), repeat=3 if M > 10000 else 5)
+                    fs["pin"] = lambda: fk_pin(q)
+                t = B.alternating(fs, rounds=args.rounds)
+                T_k = kinecal.forward_kinematics(robot, q)
+                worst_paths = max(worst_paths, float(np.abs(numpy_path(robot, q) - T_k).max()))
+                if threads:
+                    worst_paths = max(worst_paths, float(np.abs(_threads.fk_threads(robot, q, 2) - T_k).max()))
+                row = [name, f"{M:,}", spread(t["k"]), spread(t["k2"]) if threads else "-",
+                       B.fmt_time(min(t["np"]))]
+                if fk_pin:
                     diff = float(np.abs(fk_pin(q) - T_k).max())
                     worst = max(worst, diff)
-                    row += [B.fmt_time(t_p), B.ratio(t_p / t_k), f"{diff:.1e}"]
+                    row += [spread(t["pin"]), ratios(t["pin"], t["k"]),
+                            ratios(t["pin"], t["k2"]) if threads else "-", f"{diff:.1e}"]
                 else:
-                    row += ["-", "-", "-"]
+                    row += ["-", "-", "-", "-"]
+                t_k = min(t["k"])
                 if ets is not None:
                     qe = q[0] if M == 1 else q
                     t_e = B.best(lambda: ets.eval(qe))
@@ -122,8 +155,9 @@ def main(argv=None):
                 else:
                     row += ["-"] * 5
                 B.progress(rows, row)
-    B.finish(["robot", "configurations", "kinecal", "kinecal numpy path", "Pinocchio loop", "Pinocchio / kinecal",
-              "max abs diff (pin)", "rtb ETS.eval", "rtb ETS / kinecal", "rtb fkine",
+    B.finish(["robot", "configurations", "kinecal (1 thread) min / median", "kinecal 2 threads min / median",
+              "kinecal numpy path", "Pinocchio loop (1 thread) min / median",
+              "Pinocchio / kinecal (1 thread)", "Pinocchio / kinecal 2 threads", "max abs diff (pin)", "rtb ETS.eval", "rtb ETS / kinecal", "rtb fkine",
               "rtb fkine / kinecal", "max abs diff (rtb)"], rows,
              [("Pinocchio", "" if pin else pin_why), ("robotics-toolbox", "" if rtb else rtb_why)])
     print(f"\nlargest pose difference to Pinocchio: {worst:.2e} (must be <= 1e-12); "

@@ -9,8 +9,10 @@ they are from the machine's limit (flops and memory bandwidth, measured here).
   identification Jacobian at 20,000 configurations, ``rebind`` (the solver's new parameter
   vector), and a whole calibration of TALOS's left arm (the shared data, full model);
 - the limit: this machine's one-core double-precision rate (a large matrix product, one
-  OpenBLAS thread) and memory bandwidth (a large copy); the kernels' flops and bytes per
-  configuration counted from the chain; the time the limit allows next to the time taken.
+  OpenBLAS thread) and memory bandwidth (a large copy), a sine-cosine pair in numpy and in the
+  kernels; the kernels' flops (the sine-cosine polynomial included) and bytes per
+  configuration counted from the chain; the time the limit allows next to the time taken, for
+  forward kinematics on one thread and on two (``_threads.py``, alternating with one).
 
     .venv/bin/python benchmarks/perf_kernels.py        # the tables in docs/performance.md
 """
@@ -34,8 +36,14 @@ from pathlib import Path  # noqa: E402
 import numpy as np  # noqa: E402
 
 import _bench as B  # noqa: E402
+import _threads  # noqa: E402
 import kinecal  # noqa: E402
 from kinecal.model import _kernels, _kinematics  # noqa: E402
+
+try:  # optional: without it the script says so and stops (main)
+    import numba
+except ImportError:
+    numba = None
 
 SEED = 20261217
 FIRST_CALL = ("import time, kinecal; r = kinecal.load_robot('ur5e'); t = time.perf_counter(); "
@@ -120,7 +128,8 @@ def paths():
 
 
 def machine_limits():
-    """One core's double-precision rate (flop/s) and the memory bandwidth (byte/s)."""
+    """One core's double-precision rate (flop/s), the memory bandwidth (byte/s), and the time
+    of a sine-cosine pair: numpy's (scalar libm) and the compiled kernels' (vectorised)."""
     A = np.random.default_rng(0).normal(size=(1500, 1500))
     t = B.best(lambda: A @ A, repeat=3)
     flops = 2 * 1500 ** 3 / t
@@ -130,18 +139,40 @@ def machine_limits():
     bw = 2 * big.nbytes / t  # read + write
     v = np.random.default_rng(1).uniform(-3, 3, 1_000_000)
     t_sc = B.best(lambda: (np.sin(v), np.cos(v)), repeat=5) / len(v)
-    return flops, bw, t_sc
+    sn, cs = np.empty_like(v), np.empty_like(v)
+    t_vec = B.best(lambda: _sincos_loop()(v, sn, cs), repeat=5) / len(v)
+    return flops, bw, t_sc, t_vec
+
+
+def _sincos_loop():
+    """The kernels' sine and cosine over an array (compiled once)."""
+    if "f" not in _SINCOS:
+        near = _kernels._sincos_near
+
+        @numba.njit(nogil=True, error_model="numpy")
+        def loop(v, sn, cs):
+            for i in range(v.shape[0]):
+                sn[i], cs[i] = near(v[i])
+        _SINCOS["f"] = loop
+    return _SINCOS["f"]
+
+
+_SINCOS = {}
+# flops of one sine-cosine pair in ``_kernels._sincos_near``: the reduction 8, the square 1,
+# the sine 13, the cosine 15, the quadrant (floors, products, compares, selects) 10
+SINCOS_FLOPS = 47
 
 
 def chain_counts(robot, columns):
     """Flops and bytes per configuration of the kernels (``_kernels``): each segment constant
-    a 3x4 by 4x4 product (36 multiplications, 36 additions), a revolute joint 6 and 6, a
-    prismatic 3 and 3, a sine-cosine pair per revolute joint; the Jacobian adds per column
-    the world axis and origin (15 + 18), ``p - o`` (3) and a cross product (9). Bytes: the
-    joints read, the pose (and the Jacobian's rows) written."""
+    after the base a 3x4 by 4x4 product (36 multiplications, 27 additions), each joint value
+    one addition (the offset), a revolute joint's rotation 12 and 6 and its sine-cosine pair
+    (``SINCOS_FLOPS``), a prismatic joint 3 and 3; the Jacobian adds per column the world axis
+    and origin (15 + 18), ``p - o`` (3) and a cross product (9). Bytes: the joints read, the
+    pose (and the Jacobian's rows) written."""
     n = robot.n_joints
     rev = int(np.sum(robot._compiled.joint_rot))
-    fk = 72 * (n + 1) + 12 * rev + 6 * (n - rev)
+    fk = 63 * n + n + (18 + SINCOS_FLOPS) * rev + 6 * (n - rev)
     out = {"FK": (fk, 8 * n + 128, rev)}
     out["Jacobian"] = (fk + 45 * columns, 8 * n + 128 + 8 * 6 * columns, rev)
     return out
@@ -152,20 +183,39 @@ def ns(t):
 
 
 def limits(got):
-    flops, bw, t_sc = machine_limits()
+    flops, bw, t_sc, t_vec = machine_limits()
     ur5e = kinecal.load_robot("ur5e")
     counts = chain_counts(ur5e, len(ur5e.params))
     rows = []
-    for what, label, m in (("FK", "FK, 100,000 configurations (ur5e)", 100_000),
-                           ("Jacobian", "Jacobian 6 x 42, 20,000 configurations (ur5e)", 20_000)):
+    for what, label, m, cores in (("FK", "FK, 100,000 configurations (ur5e)", 100_000, 1),
+                                  ("FK", "FK, 100,000 configurations, 2 threads (ur5e)", 100_000, 2),
+                                  ("Jacobian", "Jacobian 6 x 42, 20,000 configurations (ur5e)", 20_000, 1)):
+        if label not in got:
+            continue
         f, b, sc = counts[what]
-        t_flops, t_bytes, t_trig = f / flops, b / bw, sc * t_sc
-        limit = max(t_flops, t_bytes) + t_trig
+        t_flops, t_bytes = f / flops / cores, b / bw
+        limit = max(t_flops, t_bytes)
         per = got[label] / m
-        rows.append([what, f"{f:,}", f"{b:,}", f"{sc}", ns(t_flops), ns(t_bytes),
-                     ns(t_trig), ns(limit), ns(per), f"{per / limit:.1f}x",
-                     f"{f / per / 1e9:.2f}", f"{b / per / 1e9:.2f}"])
-    return rows, flops, bw, t_sc
+        rows.append([f"{what}, {cores} thread{'s' if cores > 1 else ''}", f"{f:,}",
+                     f"{sc} ({sc * SINCOS_FLOPS:,} flops)", f"{b:,}", ns(t_flops), ns(t_bytes),
+                     ns(limit), ns(per), f"{per / limit:.1f}x", f"{f / per / 1e9:.2f}",
+                     f"{b / per / 1e9:.2f}"])
+    return rows, flops, bw, t_sc, t_vec
+
+
+def two_threads(got):
+    """FK of 100,000 configurations on two numba threads (``_threads.py``), beside one."""
+    ur5e = kinecal.load_robot("ur5e")
+    Q = kinecal.random_configurations(ur5e, 100_000, SEED + 1)
+    if _threads.max_threads() < 2:
+        return
+    t = B.alternating({"1": lambda: kinecal.forward_kinematics(ur5e, Q),
+                       "2": lambda: _threads.fk_threads(ur5e, Q, 2)}, rounds=5)
+    got["FK, 100,000 configurations, 2 threads (ur5e)"] = min(t["2"])
+    print(f"FK of 100,000 configurations (ur5e), min / median of 5 alternating rounds: one thread "
+          f"{B.fmt_time(min(t['1']))} / {B.fmt_time(float(np.median(t['1'])))}, two threads "
+          f"{B.fmt_time(min(t['2']))} / {B.fmt_time(float(np.median(t['2'])))} (benchmark driver, "
+          "`benchmarks/_threads.py`; the library runs one)\n")
 
 
 def main(argv=None):
@@ -184,13 +234,15 @@ def main(argv=None):
     print()
     print(B.table(["case", "compiled (numba)", "numpy", "numpy / compiled"], rows) + "\n")
     print("### The machine's limit, per configuration\n")
-    rows, flops, bw, t_sc = limits(got)
+    two_threads(got)
+    rows, flops, bw, t_sc, t_vec = limits(got)
     print(f"this machine, one core: {flops / 1e9:.1f} GFLOP/s (1500 x 1500 matrix product, one OpenBLAS "
-          f"thread), {bw / 1e9:.1f} GB/s (256 MiB copy, read + write), {t_sc * 1e9:.1f} ns per sine-cosine "
-          "pair (numpy's, scalar)\n")
-    print(B.table(["kernel", "flops", "bytes", "sine-cosine pairs", "flop time", "byte time",
-                   "sine-cosine time", "limit (max of flop, byte; + sine-cosine)", "kinecal",
-                   "kinecal / limit", "kinecal GFLOP/s", "kinecal GB/s"], rows))
+          f"thread), {bw / 1e9:.1f} GB/s (256 MiB copy, read + write); a sine-cosine pair "
+          f"{t_sc * 1e9:.1f} ns in numpy (scalar libm), {t_vec * 1e9:.1f} ns in the kernels' vectorised "
+          "`_sincos_near`\n")
+    print(B.table(["kernel", "flops", "sine-cosine pairs (their flops)", "bytes", "flop time", "byte time",
+                   "limit (max of flop, byte)", "kinecal", "kinecal / limit", "kinecal GFLOP/s",
+                   "kinecal GB/s"], rows))
     return 0
 
 
