@@ -124,7 +124,9 @@ def test_calibration_in_tiny_blocks_equals_one_block(monkeypatch, kwargs):
     assert many.sigma == pytest.approx(one.sigma, rel=1e-6)  # a robust scale: a median, iterated
     assert many.condition_number == pytest.approx(one.condition_number, rel=1e-6)
     assert many.outliers == one.outliers
-    np.testing.assert_allclose(many.errors_after, one.errors_after, rtol=0, atol=1e-12)
+    # the errors move with the parameters (lever arms under 1 m): the parameters' tolerance
+    # (both fits stop at the solver's tolerance, not at the last bit)
+    np.testing.assert_allclose(many.errors_after, one.errors_after, rtol=0, atol=1e-10)
     assert many.rms_mm == pytest.approx(one.rms_mm, rel=1e-9)
 
 
