@@ -358,7 +358,9 @@ def cases() -> list:
 def _message_cases(good_b, header, body, robot_yaml, urdf, cal) -> list:
     """Issue 13's weak or wrong messages: each names the file, the line or key, what is wrong."""
     rf = {"data.csv": good_b}
-    wide = "".join(chr(0xFF10 + int(c)) if c.isdigit() else c for c in body[4][7])  # full-width digits
+    # full-width digits of the cell rounded to 6 decimals: the message quotes them, and their
+    # last digits would otherwise be the last bits of the simulated forward kinematics
+    wide = "".join(chr(0xFF10 + int(c)) if c.isdigit() else c for c in f"{float(body[4][7]):.6f}")
     cells = [list(r) for r in body]
     cells[4][7] = wide
     merged = robot_yaml.replace("- theta: 0.0\n  d: 0.0\n  a: -0.39225",
