@@ -640,7 +640,7 @@ def compliance():
                  f"| p < 1% in {np.mean(perm[:, 4] < 0.01) * 100:.1f}% of draws; F at or above V1's in "
                  f"{np.mean(perm[:, 3] >= ctl[0][1][3]) * 100:.1f}%, held-out at or below V1's in "
                  f"{np.mean(perm[:, 2] <= ctl[0][1][2]) * 100:.1f}% |")
-    lines.append(f"\nGravity torques (training rows, N m): " + ", ".join(
+    lines.append("\nGravity torques (training rows, N m): " + ", ".join(
         f"{n.removesuffix('_joint')} {t_tr[:, j].min():.2f}..{t_tr[:, j].max():.2f}" for n, j in zip(TIAGO_ARM, arm))
         + "; " + _pinocchio_check(jn, train.q, t_tr[:, arm]))
     lines += [f"\n{n}" for n in notes]

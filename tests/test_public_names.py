@@ -23,6 +23,11 @@ EXCEPTIONS = {
     # --baseline REV runs the commands of a commit from before the layers, whose command line
     # was the flat private module kinecal._cli: there was no public name to use
     ("benchmarks/perf_startup.py", "else 'kinecal._cli'"),
+    # the kernel benchmarks time the compiled kernel's own pieces (its sine-cosine polynomial
+    # alone; the block kernel handed to two threads, what a second core would add): internals
+    # of the compiled path, which is no API
+    ("benchmarks/perf_kernels.py", "from kinecal.model import _kernels"),
+    ("benchmarks/_threads.py", "from kinecal.model import _kernels"),
 }
 
 _PRIVATE_MODULE = r"kinecal(?:\.[A-Za-z]\w*)*\._\w+"
