@@ -1,6 +1,7 @@
 """Identification: residuals, identifiability, the solver, evaluation, error models, simulation and trust."""
 
 from .._lazy import lazy_exports
+from . import _touch  # noqa: F401 (registers the touch point and plane blocks in BLOCK_KINDS)
 
 __getattr__, __dir__, __all__ = lazy_exports(__name__, {
     '._identify': ('CalibrationResult', 'calibrate', 'register_frames'),
@@ -10,5 +11,6 @@ __getattr__, __dir__, __all__ = lazy_exports(__name__, {
     '._evaluate': ('cross_validate', 'evaluate', 'split_holdout'),
     '._prediction': ('predicted_position_std', 'predicted_workspace_error'),
     '._errormodels': ('candidate_parameters', 'dh_from_chain', 'select_by_press'),
+    '._touch': ('PlaneBlock', 'TouchPointBlock'),
     '._simulate': ('random_configurations', 'random_robot', 'simulate_measurements'),
 })

@@ -66,6 +66,13 @@ class Block:
         why (a touch probe's data carry no measurement frame, say)."""
         return {}
 
+    def holds(self, robot: Robot, data: Any, candidates: Sequence[str]) -> dict:
+        """Candidates the calibration must hold although the Jacobian at the start does not
+        show it: name -> why. A freedom exact only at zero residual (touch data's length
+        scale: every length times s maps the errors e to s e) is invisible to the
+        identifiability at the start, and a fit would follow it (shrink the arm)."""
+        return {}
+
     def errors(self, data: Any, T: np.ndarray, J: np.ndarray | None, own: np.ndarray,
                jacobian: bool = True) -> tuple:
         """Unweighted errors at the covered rows and their derivatives.
@@ -141,13 +148,16 @@ class OrientationBlock(Block):
 
 
 # The kinds calibration knows, in the order their residuals are stacked: a class whose
-# ``present(data)`` (default: always) says the data have such rows is made a block.
+# ``present(data)`` (default: always) says the data have such rows is made a block, by its
+# ``for_data(data)`` where it has one (own unknowns named after the data's labels), else
+# by ``k()``. The touch kinds (calibration._touch) register themselves here.
 BLOCK_KINDS: list = [PointBlock, OrientationBlock]
 
 
 def blocks_for(data: Any) -> tuple:
     """The residual blocks of ``data``: one per kind of measurement it holds."""
-    return tuple(k() for k in BLOCK_KINDS if getattr(k, "present", lambda d: True)(data))
+    return tuple(getattr(k, "for_data", lambda d: k())(data) for k in BLOCK_KINDS
+                 if getattr(k, "present", lambda d: True)(data))
 
 
 def n_rows(block: Block, data: Any) -> int:

@@ -333,6 +333,8 @@ def calibrate(robot: Robot, data, *, fix=(), free=None, method="lm", loss="linea
     names = list(robot.param_names)
     held_given = set(robot.select(fix)) if fix else set()
     candidates = [n for n in (robot.select(free) if free is not None else names) if n not in held_given]
+    by_kind = {n: why for b in blocks for n, why in b.holds(robot, data, candidates).items()}
+    candidates = [n for n in candidates if n not in by_kind]  # held by the kind of data (Block.holds)
     start, registration = _registered_start(robot, data, blocks, candidates, register)
     solve = dict(held_given=held_given, method=method, loss=loss, s_len=prior_sigma_length,
                  s_ang=prior_sigma_angle, max_iter=max_iterations, outlier_quantile=outlier_quantile)
@@ -346,7 +348,7 @@ def calibrate(robot: Robot, data, *, fix=(), free=None, method="lm", loss="linea
     ea, aa = row_errors(calibrated, data, blocks, own)
     check_improvement(data, eb, ea, ab, aa, result.used_rows, method)  # worse is no calibration
     return _result(result, robot, data, held_given, (eb, ab, ea, aa), method, loss, drop_outliers,
-                   registration, time.perf_counter() - t0)
+                   registration, time.perf_counter() - t0, by_kind)
 
 
 def _check_options(method, loss):
@@ -430,7 +432,8 @@ def _without_outliers(result, nominal, start, data, candidates, solve):
     return replace(result, outliers=dropped) if len(dropped) else result
 
 
-def _result(fit, nominal, data, held_given, errors, method, loss, drop_outliers, registration, elapsed):
+def _result(fit, nominal, data, held_given, errors, method, loss, drop_outliers, registration, elapsed,
+            by_kind=None):
     """The :class:`CalibrationResult` of a fit: the robot's parameters, with the residual
     blocks' own unknowns beside them (their covariance is the marginal one: the robot's
     block of the whole covariance)."""
@@ -444,7 +447,7 @@ def _result(fit, nominal, data, held_given, errors, method, loss, drop_outliers,
     unid = {n: why for n, why in fit.unidentifiable.items() if n in mine}
     for n in names:
         if n not in identified and n not in unid:
-            unid.setdefault(n, "held by the user" if n in held_given else "not a candidate")
+            unid.setdefault(n, "held by the user" if n in held_given else (by_kind or {}).get(n, "not a candidate"))
     warns = list(fit.warnings)
     if len(fit.outliers):
         warns.append(f"{len(fit.outliers)} rows look like outliers (0-based: "

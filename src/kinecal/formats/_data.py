@@ -16,6 +16,7 @@ from ..model._model import JointType, _suggest
 from ..model._transforms import matrix_from_rotvec, rotvec_from_matrix
 from ._validate import column_numbers, magnitude_limit, measurement_warnings, warn
 from ._io import read_text, write_atomic
+from ._touch import touch_columns, touch_rows
 
 LENGTH_UNITS = {"m": 1.0, "mm": 1e-3, "cm": 1e-2}
 ANGLE_UNITS = {"rad": 1.0, "deg": math.pi / 180.0, "°": math.pi / 180.0}
@@ -267,7 +268,7 @@ def _looks_numeric(cell):
     return True
 
 
-_QUANTITIES = ("x", "y", "z", "rx", "ry", "rz", "sigma_p", "sigma_r")  # the non-joint columns
+_QUANTITIES = ("x", "y", "z", "rx", "ry", "rz", "sigma_p", "sigma_r", "point", "plane")  # the non-joint columns
 
 
 class _Table:
@@ -378,6 +379,12 @@ class _Table:
             return np.ones((len(self.lines), len(cols)), dtype=bool)
         return np.array([[bool(row[c].strip()) for c in cols] for _, row in self.body]).reshape(-1, len(cols))
 
+    def cells(self, c):
+        """Column ``c``'s cells as the file writes them (labels), list of str, length M."""
+        if self.body is None:
+            self.body, self.numbers = _read_table(self.path, self._text, fast=False)[2], None
+        return [row[c] for _, row in self.body]
+
     def joints(self, jcols):
         """The joint columns as an array, shape (M, n), SI."""
         kinds = ["joint" if t is JointType.REVOLUTE else "length" for t in self.robot.joint_types]
@@ -430,7 +437,8 @@ def read_measurements(path, robot, *, length_unit="m", joint_unit="rad", columns
     """
     t = _Table(path, text, robot, columns, length_unit, joint_unit)
     jcols = t.joint_cols()
-    pcols = [t.col(k) for k in ("x", "y", "z")]
+    touch = touch_columns(t)  # point / plane label columns (formats._touch)
+    pcols = [t.col(k, required=not touch) for k in ("x", "y", "z")]
     rcols = [t.col(k, required=False) for k in ("rx", "ry", "rz")]
     if any(c is not None for c in rcols) and not all(c is not None for c in rcols):
         missing = [k for k, c in zip(("rx", "ry", "rz"), rcols) if c is None]
@@ -438,10 +446,11 @@ def read_measurements(path, robot, *, length_unit="m", joint_unit="rad", columns
     has_rot_cols = rcols[0] is not None
     sp_col = t.col("sigma_p", required=False)
     sr_col = t.col("sigma_r", required=False)
-    _check_distinct(t, jcols + pcols + rcols + [sp_col, sr_col])
+    _check_distinct(t, jcols + pcols + rcols + [sp_col, sr_col] + list(touch.values()))
     lines = t.lines
     Q = t.joints(jcols)
-    P = np.column_stack([t.values(c, "length") for c in pcols])
+    P, touched = (touch_rows(t, pcols, touch) if touch else
+                  (np.column_stack([t.values(c, "length") for c in pcols]), {}))
     M = len(lines)
     rot = has = None
     if has_rot_cols:
@@ -465,15 +474,16 @@ def read_measurements(path, robot, *, length_unit="m", joint_unit="rad", columns
                                  f"{key} must be positive")
             sig[key] = v
     meta = {"length_unit": length_unit, "joint_unit": joint_unit, "warnings": []}
-    for w in measurement_warnings(path, robot, Q, P, lines, length_unit=length_unit, joint_unit=joint_unit,
+    for w in measurement_warnings(path, robot, Q, np.nan_to_num(P), lines, length_unit=length_unit, joint_unit=joint_unit,
                                   rotvec=Rv if has_rot_cols else None):
         warn(w, meta["warnings"])
     return Measurements(Q, P, rot, has, sig.get("sigma_p"), sig.get("sigma_r"), lines - 1, str(path),
-                        tuple(robot.joint_names), meta)
+                        tuple(robot.joint_names), meta, **touched)
 
 
 def write_measurements(path, data: Measurements, joint_names=None, extra=None) -> None:
-    """Write measurements as CSV in SI units (``q..., x, y, z[, rx, ry, rz]``), atomically."""
+    """Write measurements as CSV in SI units (``q..., x, y, z[, rx, ry, rz][, point][, plane]``),
+    atomically; a touch row's x, y, z are blank and its label is in its ``point``/``plane`` column."""
     names = list(joint_names or data.joint_names or [f"q{i + 1}" for i in range(data.q.shape[1])])
     cols = names + ["x", "y", "z"]
     blocks = [data.q, data.position]
@@ -484,8 +494,11 @@ def write_measurements(path, data: Measurements, joint_names=None, extra=None) -
         cols.append(k)
         blocks.append(np.asarray(v, dtype=float).reshape(len(data), -1))
     table = np.hstack(blocks)
+    kinds = [k for k in ("point", "plane") if data.labels.get(k)]  # touch rows: a label, x, y, z blank
     buf = io.StringIO()
-    buf.write(",".join(cols) + "\n")
-    for r in table:
-        buf.write(",".join(repr(float(v)) for v in r) + "\n")
+    buf.write(",".join(cols + kinds) + "\n")
+    for i, r in enumerate(table):
+        buf.write(",".join("" if v != v else repr(float(v)) for v in r)
+                  + "".join("," + (data.labels[k][getattr(data, k)[i]] if getattr(data, k)[i] >= 0 else "")
+                            for k in kinds) + "\n")
     write_atomic(path, buf.getvalue())

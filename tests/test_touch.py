@@ -1,0 +1,192 @@
+"""Touch data (issue 17): point / plane label columns, the touch point and plane blocks, the
+artifact that gives the scale, and what identifiability says of each."""
+
+import re
+
+import numpy as np
+import pytest
+
+import kinecal
+from kinecal.calibration import PlaneBlock, TouchPointBlock, block_residuals, parameter_names
+from kinecal.calibration._touch import NO_FRAME, NO_SCALE
+from kinecal.cli._cli import main
+from kinecal.compensation._compensate import solve_ik
+from kinecal.compensation._touches import simulate_touches
+from kinecal.formats import Measurements, read_measurements
+from kinecal.formats._touch import Artifact, read_artifact, with_artifact
+from test_blocks import _central_difference  # the blocks' central differences, one for both files
+
+HEADER = "q1,q2,q3,q4,q5,q6,x,y,z,point,plane,sigma_p\n"
+MIXED = HEADER + """0.1,0.2,0.3,0.4,0.5,0.6,0.4,0.1,0.3,,,0.0001
+0.2,0.2,0.3,0.4,0.5,0.6,,,,A,,0.0002
+0.3,0.2,0.3,0.4,0.5,0.6,,,,A,,0.0003
+0.3,0.1,0.3,0.4,0.5,0.6,,,,,P,0.0001
+0.3,0.0,0.3,0.4,0.5,0.6,,,,,P,0.0001
+0.3,0.0,0.2,0.4,0.5,0.6,,,,,P,0.0001
+"""
+
+
+def _real(seed=1):
+    nominal = kinecal.load_robot("ur5")
+    real = kinecal.calibration.random_robot(nominal, np.random.default_rng(seed), length_sigma=5e-4,
+                                            angle_sigma=np.radians(0.1))
+    return nominal, real
+
+
+def test_a_mixed_file_reads_points_touch_points_and_planes_with_their_sigmas(tmp_path):
+    f = tmp_path / "mixed.csv"
+    f.write_text(MIXED)
+    d = read_measurements(f, kinecal.load_robot("ur5"))
+    assert d.has_position.tolist() == [True] + [False] * 5
+    assert d.point.tolist() == [-1, 0, 0, -1, -1, -1] and d.plane.tolist() == [-1, -1, -1, 0, 0, 0]
+    assert d.labels == {"point": ("A",), "plane": ("P",)}
+    np.testing.assert_allclose(d.sigma_p, [1e-4, 2e-4, 3e-4, 1e-4, 1e-4, 1e-4])
+    np.testing.assert_allclose(d.position[0], [0.4, 0.1, 0.3])
+    assert np.isnan(d.position[1:]).all()
+    assert [type(b) for b in kinecal.calibration.blocks_for(d)][-2:] == [TouchPointBlock, PlaneBlock]
+
+
+@pytest.mark.parametrize("edit, message", [
+    (lambda s: s.replace(",,,,A,,0.0002", ",1,2,3,A,,0.0002"), "line 3: the row gives point 'A' and x, y, z values"),
+    (lambda s: s.replace("0.3,0.2,0.3,0.4,0.5,0.6,,,,A,", "0.3,0.2,0.3,0.4,0.5,0.6,,,,B,"),
+     "line 3: point 'A' has 1 row (line 3): a touched place needs at least two touches"),
+    (lambda s: "".join(s.splitlines(True)[:-1]), "line 5: plane 'P' has 2 rows (lines 5, 6): a plane needs at least three"),
+    (lambda s: s.replace("0.3,0.0,0.2,0.4,0.5,0.6,,,,,P,", "0.3,0.0,0.3,0.4,0.5,0.6,,,,,P,"), "3 rows at 2 distinct poses"),
+    (lambda s: s.replace(",,,,A,,0.0002", ",,,,A,P,0.0002"), "line 3: a row has both a point and a plane label"),
+    (lambda s: s.replace(",,,,A,,0.0002", ",,,,,,0.0002"), "line 3: no measured point and no label"),
+])
+def test_bad_touch_rows_exit_2_naming_the_line(tmp_path, capsys, edit, message):
+    f = tmp_path / "bad.csv"
+    f.write_text(edit(MIXED))
+    before = f.read_text()
+    rc = main(["calibrate", str(f), "--robot", "ur5", "--out", str(tmp_path / "o.yaml")])
+    err = capsys.readouterr().err
+    assert rc == 2, err
+    assert err.startswith("error: ") and message in err and "Traceback" not in err
+    assert err.count("\n") == 1 and not (tmp_path / "o.yaml").exists() and f.read_text() == before
+
+
+@pytest.mark.parametrize("artifact", [False, True])
+def test_touch_and_plane_jacobians_match_central_differences(artifact):
+    nominal, real = _real()
+    data = simulate_touches(real, 3, 4, 3, planes=3, noise=1e-5)
+    if artifact:
+        data = with_artifact(data, Artifact("point", data.labels["point"], data.meta["places"] + 0.01,
+                                            np.zeros(3), "layout"))
+    blocks = kinecal.calibration.blocks_for(data)
+    own = np.concatenate([b.start(nominal, data) for b in blocks])
+    own = own + 1e-3 * np.random.default_rng(4).standard_normal(own.shape)  # away from the start
+    rs, Js = block_residuals(nominal, data, blocks, own)
+    J, Jfd = np.vstack(Js), _central_difference(nominal, data, blocks, own, h=1e-7)
+    assert J.shape == Jfd.shape == (sum(r.size for r in rs), len(parameter_names(nominal, blocks)))
+    assert np.all(np.abs(J - Jfd).max(axis=0) <= 1e-6 * (np.abs(Jfd).max(axis=0) + 1.0))
+
+
+def test_plane_artifact_jacobian_matches_central_differences():
+    nominal, real = _real()
+    data = simulate_touches(real, 0, 4, 5, planes=3, noise=1e-5)
+    N, D = data.meta["planes"]
+    data = with_artifact(data, Artifact("plane", data.labels["plane"], N, D, "cube"))
+    blocks = kinecal.calibration.blocks_for(data)
+    own = blocks[0].start(nominal, data) + 1e-3
+    J, Jfd = np.vstack(block_residuals(nominal, data, blocks, own)[1]), _central_difference(nominal, data, blocks, own, h=1e-7)
+    assert np.all(np.abs(J - Jfd).max(axis=0) <= 1e-6 * (np.abs(Jfd).max(axis=0) + 1.0))
+
+
+def _distance_error(robot, real, n=400, seed=9):
+    """RMS over random pose pairs of the error of the distance between the two tool points (m)."""
+    rng = np.random.default_rng(seed)
+    qa, qb = (kinecal.calibration.random_configurations(real, n, rng) for _ in range(2))
+
+    def dist(r):
+        return np.linalg.norm(kinecal.forward_kinematics(r, qa)[:, :3, 3] - kinecal.forward_kinematics(r, qb)[:, :3, 3], axis=1)
+    return float(np.sqrt(np.mean((dist(robot) - dist(real)) ** 2)))
+
+
+def test_touch_points_alone_hold_the_base_and_one_length_for_the_scale():
+    nominal, real = _real()
+    data = simulate_touches(real, 8, 8, 2, noise=1e-5)
+    res = kinecal.calibrate(nominal, data)
+    assert res.success
+    assert all(res.unidentifiable[f"base.{k}"].startswith(NO_FRAME) for k in ("x", "y", "z", "yaw", "pitch", "roll"))
+    scale = [n for n, why in res.unidentifiable.items() if why.startswith(NO_SCALE)]
+    assert len(scale) == 1 and not scale[0].startswith(("base.", "alpha", "theta", "beta"))
+    assert "tool.x" in res.identified and "tool.z" in res.identified
+    names = [f"point.P{i}.{k}" for i in range(1, 9) for k in "xyz"]
+    assert set(res.block_params) == set(names) and set(res.block_std_errors) == set(names)
+    # the places in the base frame of the fitted model: to the scale error of one link's
+    # 0.5 mm error, a few mm at most
+    places = np.array([res.block_params[n] for n in names]).reshape(8, 3)
+    assert np.abs(places - data.meta["places"]).max() < 5e-3
+
+
+def test_an_artifact_gives_the_scale_distances_at_the_noise_floor():
+    """The issue's test: 0.5 mm / 0.1 deg errors, touches of an artifact of known layout,
+    distance error over random pose pairs at the noise floor and 10x better than nominal."""
+    nominal, real = _real()
+    noise = 1e-5
+    data = simulate_touches(real, 8, 8, 2, noise=noise)
+    rng = np.random.default_rng(6)
+    R = kinecal.model._transforms.matrix_from_rotvec(rng.normal(size=3))  # the artifact's own frame
+    layout = (data.meta["places"] - 0.3) @ R
+    data = with_artifact(data, Artifact("point", data.labels["point"], layout, np.zeros(8), "plate"))
+    res = kinecal.calibrate(nominal, data)
+    assert res.success and not any(w.startswith(NO_SCALE) for w in res.unidentifiable.values())
+    assert set(res.block_params) == {"artifact.x", "artifact.y", "artifact.z", "artifact.rx", "artifact.ry", "artifact.rz"}
+    after, before = _distance_error(res.robot, real), _distance_error(nominal, real)
+    assert after < 3 * noise  # the noise floor: the probe's 10 um
+    assert after * 10 < before
+
+
+def test_planes_alone_and_three_faces_of_a_cube_carry_no_scale_but_parallel_faces_do():
+    nominal, real = _real()
+    data = simulate_touches(real, 0, 10, 3, planes=4, noise=1e-5)
+    res = kinecal.calibrate(nominal, data)
+    assert res.success and any(w.startswith(NO_SCALE) for w in res.unidentifiable.values())
+    assert set(res.block_params) == {f"plane.F{i}.{k}" for i in range(1, 5) for k in ("a", "b", "offset")}
+    N, D = data.meta["planes"]
+    # a cube's three faces meeting at a corner: scaling about the corner keeps them
+    corner = Artifact("plane", data.labels["plane"][:3], np.eye(3), np.zeros(3), "corner")
+    cube = _cube_touches(real)
+    res3 = kinecal.calibrate(nominal, with_artifact(cube.subset(cube.plane < 3), corner))
+    assert any(w.startswith(NO_SCALE) for w in res3.unidentifiable.values())
+    # two more faces, parallel to two of those at a known distance: the layout gives the scale
+    full = Artifact("plane", cube.labels["plane"], np.vstack([np.eye(3), np.eye(3)[:2]]),
+                    np.array([0, 0, 0, 0.2, 0.2]), "cube")
+    res5 = kinecal.calibrate(nominal, with_artifact(cube, full))
+    assert not any(w.startswith(NO_SCALE) for w in res5.unidentifiable.values())
+
+
+def _cube_touches(real, n=10, seed=8):
+    """Touches of five faces of a 0.2 m cube (axes-aligned in the base frame, corner at c)."""
+    rng = np.random.default_rng(seed)
+    c = np.array([0.3, -0.2, 0.1])
+    targets, which = [], []
+    for f, (axis, off) in enumerate([(0, 0), (1, 0), (2, 0), (0, 0.2), (1, 0.2)]):
+        p = c + rng.uniform(0.02, 0.18, (n, 3))
+        p[:, axis] = c[axis] + off
+        targets.append(p)
+        which += [f] * n
+    targets = np.vstack(targets)
+    T = np.broadcast_to(np.eye(4), (len(targets), 4, 4)).copy()
+    T[:, :3, 3] = targets
+    q0 = kinecal.calibration.random_configurations(real, len(targets), rng)
+    q = solve_ik(real, T, q0, orientation=False).q
+    return Measurements(q, np.full((len(q), 3), np.nan), sigma_p=1e-5, has_position=np.zeros(len(q), bool),
+                        plane=np.array(which), labels={"plane": tuple(f"F{i + 1}" for i in range(5))}, source="cube")
+
+
+def test_read_artifact_files_and_their_errors(tmp_path):
+    f = tmp_path / "plate.csv"
+    f.write_text("point,x (mm),y (mm),z (mm)\nA,0,0,0\nB,100,0,0\nC,0,100,0\n")
+    art = read_artifact(f)
+    assert art.kind == "point" and art.labels == ("A", "B", "C")
+    np.testing.assert_allclose(art.points[1], [0.1, 0, 0])
+    for text, msg in [("point,x,y,z\nA,0,0,0\nA,1,0,0\nC,0,1,0\n", "line 3: point 'A' given twice"),
+                      ("point,x,y,z\nA,0,0,0\nB,1,0,0\nC,2,0,0\n", "lie on one line"),
+                      ("plane,nx,ny,nz,offset\nA,0,0,0,1\nB,1,0,0,0\nC,0,1,0,0\n", "line 2: the normal (nx, ny, nz) is zero"),
+                      ("point,x,y\nA,0,0\n", "line 1: header"),
+                      ("point,x,y,z\nA,0,zero,0\nB,1,0,0\nC,0,1,0\n", "line 2: column 'y': 'zero' is not a finite number")]:
+        f.write_text(text)
+        with pytest.raises(kinecal.InputError, match=re.escape(msg)):
+            read_artifact(f)
