@@ -95,6 +95,18 @@ def _simulated(robot, q, orientation=False):
         return (Path(d) / "s.csv").read_bytes()
 
 
+def _touch_data(robot):
+    """Touch data of a perturbed robot (3 places, 1 plane, 12 touches each), as a CSV text."""
+    import kinecal
+    from kinecal.compensation._touches import simulate_touches
+    from kinecal.formats import write_measurements
+    true = kinecal.random_robot(robot, SEED, length_sigma=5e-4)
+    data = simulate_touches(true, 3, 12, SEED + 4, planes=1, noise=1e-5)
+    with tempfile.TemporaryDirectory() as d:
+        write_measurements(Path(d) / "t.csv", data)
+        return (Path(d) / "t.csv").read_text()
+
+
 def _csv(header, rows):
     return (",".join(header) + "\n" + "\n".join(",".join(map(str, r)) for r in rows) + "\n").encode()
 
@@ -351,6 +363,41 @@ def cases() -> list:
                                                              "model.urdf"], rf, 0, out=None),
         Case("output", "export --format urdf to a .yaml name", ["export", "ur5", "--format", "urdf", "--out", "out.yaml"]),
         Case("robot file", "a number of 5000 digits", rcal(), {**rf, "robot.yaml": ry("a: -0.425", "a: " + "7" * 5000)}),
+    ]
+    # -- touch data: point / plane labels instead of x, y, z, and the artifact (issue 17)
+    touch = _touch_data(robot)
+    tl = touch.splitlines()
+    th, tb = tl[0].split(","), [ln.split(",") for ln in tl[1:]]
+
+    def touched(edit):
+        b = [list(r) for r in tb]
+        edit(b, th.index("point"), th.index("plane"), th.index("x"))
+        return {"data.csv": _csv(th, b)}
+
+    def one_row(b, P, F, X):
+        b[0][P] = "LONE"
+
+    def two_plane_poses(b, P, F, X):
+        rows = [r for r in b if r[F] == "F1"]
+        for r in rows[2:]:
+            r[:6] = rows[1][:6]
+
+    def label_and_xyz(b, P, F, X):
+        b[0][X:X + 3] = ["0.1", "0.2", "0.3"]
+
+    plate = b"point,x,y,z\nP1,0,0,0\nP2,0.2,0,0\nP3,0,0.2,0\n"
+    C += [
+        Case("touch", "touch points and planes, no artifact: read and fitted (base, scale held)", cal(),
+             {"data.csv": touch.encode()}, 0),
+        Case("touch", "a point label with one row", cal(), touched(one_row)),
+        Case("touch", "a plane with fewer than three distinct points", cal(), touched(two_plane_poses)),
+        Case("touch", "a row with a point label and x, y, z values", cal(), touched(label_and_xyz)),
+        Case("touch", "--artifact without a label of the data", cal("data.csv", "ur5", "--artifact", "plate.csv"),
+             {"data.csv": touch.encode(), "plate.csv": plate.replace(b"P3", b"P9")}),
+        Case("touch", "--artifact with places on one line", cal("data.csv", "ur5", "--artifact", "plate.csv"),
+             {"data.csv": touch.encode(), "plate.csv": b"point,x,y,z\nP1,0,0,0\nP2,0.1,0,0\nP3,0.2,0,0\n"}),
+        Case("touch", "--artifact that is not one", cal("data.csv", "ur5", "--artifact", "plate.csv"),
+             {"data.csv": touch.encode(), "plate.csv": b"label,x,y\nP1,0,0\n"}),
     ]
     return C
 

@@ -8,7 +8,7 @@ import pytest
 
 import kinecal
 from kinecal.calibration import PlaneBlock, TouchPointBlock, block_residuals, parameter_names
-from kinecal.calibration._touch import NO_FRAME, NO_SCALE
+from kinecal.calibration._touch import NO_FRAME, NO_SCALE, NO_TURN
 from kinecal.cli._cli import main
 from kinecal.compensation._compensate import solve_ik
 from kinecal.compensation._touches import simulate_touches
@@ -109,6 +109,9 @@ def test_touch_points_alone_hold_the_base_and_one_length_for_the_scale():
     res = kinecal.calibrate(nominal, data)
     assert res.success
     assert all(res.unidentifiable[f"base.{k}"].startswith(NO_FRAME) for k in ("x", "y", "z", "yaw", "pitch", "roll"))
+    # the whole arm turned about joint 1's axis, the places with it: the same errors' norms
+    assert res.unidentifiable["theta1"] == NO_TURN and "theta1" not in res.identified
+    assert not res.weak_directions  # no flat direction left to the fit
     scale = [n for n, why in res.unidentifiable.items() if why.startswith(NO_SCALE)]
     assert len(scale) == 1 and not scale[0].startswith(("base.", "alpha", "theta", "beta"))
     assert "tool.x" in res.identified and "tool.z" in res.identified
@@ -190,3 +193,30 @@ def test_read_artifact_files_and_their_errors(tmp_path):
         f.write_text(text)
         with pytest.raises(kinecal.InputError, match=re.escape(msg)):
             read_artifact(f)
+
+
+def test_cli_simulates_touches_with_an_artifact_and_calibrates_against_it(tmp_path, capsys):
+    import json
+    data, plate = tmp_path / "touch.csv", tmp_path / "plate.csv"
+    assert main(["simulate", "--robot", "ur5", "--perturb-mm", "0.5", "--perturb-deg", "0.1", "--touch-points", "6",
+                 "--touches-per-point", "6", "--noise-mm", "0.01", "--seed", "4", "--out", str(data),
+                 "--artifact-out", str(plate)]) == 0
+    assert "artifact layout" in capsys.readouterr().out
+    head = data.read_text().splitlines()
+    assert head[0].endswith(",x,y,z,point") and head[1].endswith(",,,,P1")
+    assert read_artifact(plate).labels == tuple(f"P{i}" for i in range(1, 7))
+    assert main(["calibrate", str(data), "--robot", "ur5", "--out", str(tmp_path / "cal.yaml"),
+                 "--artifact", str(plate), "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert set(out["estimated"]) == {"artifact.x", "artifact.y", "artifact.z", "artifact.rx", "artifact.ry", "artifact.rz"}
+    assert all("std_error" in v for v in out["estimated"].values())
+    assert out["unidentifiable"]["base.x"] == NO_FRAME and out["rms_mm"] < 0.05
+    assert main(["calibrate", str(data), "--robot", "ur5", "--out", str(tmp_path / "cal2.yaml")]) == 0
+    text = capsys.readouterr().out
+    assert "point.P1.x" in text and "no length scale" in text
+    assert main(["evaluate", str(tmp_path / "cal.yaml"), str(data), "--artifact", str(plate)]) == 0
+    assert "36 touch rows: the error is the distance" in capsys.readouterr().out
+    missing = tmp_path / "two.csv"
+    missing.write_text("point,x,y,z\nP1,0,0,0\nP2,1,0,0\nP9,0,1,0\n")
+    assert main(["calibrate", str(data), "--robot", "ur5", "--out", str(tmp_path / "c3.yaml"), "--artifact", str(missing)]) == 2
+    assert "point 'P3' is not in the artifact" in capsys.readouterr().err

@@ -21,7 +21,7 @@ own unknowns are the placement only (translation ``t`` and rotation vector ``w``
 Touch data carry no measurement frame: the base is absorbed by the places (or planes, or the
 placement) and is named as such. Without an artifact (or a measured point) they carry no
 length scale either: every length times ``s`` with the places times ``s`` fits as well; the
-length the identifiability holds for it is named (:func:`scale_holds`).
+length held for it is named (:func:`gauge_holds`).
 """
 
 from __future__ import annotations
@@ -36,6 +36,8 @@ from ..model._kinematics import forward_kinematics, identification_jacobian
 from ..model._transforms import kabsch, matrix_from_rotvec, rotvec_from_matrix, skew
 
 NO_FRAME = "touch data carry no measurement frame (the touched places absorb the base)"
+NO_TURN = ("touch data carry no measurement frame: a turn of the whole arm about joint 1's axis "
+           "moves the touched places with it")
 NO_SCALE = ("touch data carry no length scale (every length times s fits as well): held at its "
             "given value; give --artifact (a layout a CMM measured) or measured points")
 PLACEMENT = ("artifact.x", "artifact.y", "artifact.z", "artifact.rx", "artifact.ry", "artifact.rz")
@@ -106,14 +108,14 @@ class _TouchBlock(Block):
         return self._start(robot, data)
 
     def holds(self, robot, data, candidates):
-        """The length held for want of a scale (:func:`scale_holds`), judged once for all the
-        touch kinds of ``data`` (by the first of them)."""
+        """For touch data alone (no measured point): the base, joint 1's turn and a length
+        (:func:`gauge_holds`), judged once for all the touch kinds (by the first of them)."""
         first = next(k for k in (TouchPointBlock, PlaneBlock) if k.present(data))
         if not isinstance(self, first) or np.any(data.has_position):  # measured points: frame and scale
             return {}
         base = {n: NO_FRAME for n in candidates if n.startswith("base.")}
         rest = [n for n in candidates if n not in base]
-        return {**base, **{n: NO_SCALE for n in scale_holds(robot, data, rest)}}
+        return {**base, **gauge_holds(robot, data, rest)}
 
 
 class TouchPointBlock(_TouchBlock):
@@ -276,43 +278,70 @@ def _plane_placement(M, O, N, D):
     return np.concatenate([t, rotvec_from_matrix(R)])
 
 
-def scale_holds(robot, data, candidates) -> list:
-    """The robot's length that touch data cannot fix for want of a length scale.
+def gauge_holds(robot, data, candidates) -> dict:
+    """The robot's parameters that touch data cannot fix, although the Jacobian at the start
+    does not show it: name -> why.
 
-    Every length ``L_k`` times ``s`` (and the places, planes' offsets or the artifact's
-    placement with them) maps the errors ``e`` to ``s e``: a freedom exact at zero residual,
-    which the Jacobian at the start, ``J g = e`` for the scale direction ``g``, does not show
-    (a fit would shrink the arm). Where the data's own unknowns can follow the scale (``J g =
-    e`` solvable for their part of ``g``), the ordered Gram-Schmidt is run on ``J - e g^T /
-    |g|^2`` (the Jacobian where ``J g = 0``, as at a consistent solution): the candidates it
-    holds and the plain ``J`` admits are the ones the scale costs.
+    Two motions of the robot's parameters are followed by the data's own unknowns (the
+    places, planes or artifact placement) and change the cost only through the residuals:
+    a turn of the whole arm about joint 1's axis (the places turn with it; the errors turn,
+    their norms do not change) and a uniform scale (every length ``L_k`` times ``s``: the
+    errors become ``s e``, a fit would shrink the arm). For such a direction ``g`` (its own
+    part by least squares) ``J g`` is residual-sized, not zero, and the ordered Gram-Schmidt
+    admits every column. A direction counts where ``|J g| <= GAUGE_TOL |J_x g_x|``; the
+    Gram-Schmidt is then run on ``J - (J G)(G^T G)^-1 G^T`` (the Jacobian with ``J G = 0``,
+    as at a consistent solution): the candidates it holds and the plain ``J`` admits are
+    held. The turn holds joint 1's rotation; the scale, the longest candidate length (its
+    given value fixes the scale with the smallest relative error).
     """
-    if not candidates:
-        return []
     blocks = blocks_for(data)
     names = parameter_names(robot, blocks)
     rs, Js = block_residuals(robot, data, blocks)
-    e, J = np.concatenate([r.ravel() for r in rs]), np.vstack(Js)
+    J = np.vstack(Js)
     E = len(robot.param_names)
-    lengths = np.array([(not ang) and el.joint < 0 for ang, el in zip(robot.is_angle, robot.elements)])
-    gx = np.where(lengths, robot.params, 0.0)
-    Jxg = J[:, :E] @ gx
-    gu = np.linalg.lstsq(J[:, E:], e - Jxg, rcond=None)[0] if J.shape[1] > E else np.zeros(0)
-    g = np.concatenate([gx, gu])
-    if np.linalg.norm(J @ g - e) > SCALE_TOL * np.linalg.norm(Jxg):
-        return []  # the own unknowns cannot follow the scale (an artifact's layout fixes it)
-    free = [n for n in names if n in set(candidates) or n not in robot.param_names]
-    plain = identifiability(robot, data, free, J=J, blocks=blocks)
-    # the longest candidate length last: held, its given value fixes the scale with the
-    # smallest relative error (a 0.5 mm error of a 425 mm link is 0.1% of every length)
+    cand = set(candidates)
+    lengths = np.array([(not ang) and el.joint < 0 and n in cand
+                        for ang, el, n in zip(robot.is_angle, robot.elements, robot.param_names)])
+    turn = np.array([el.joint == 0 and ang and n in cand
+                     for ang, el, n in zip(robot.is_angle, robot.elements, robot.param_names)])
+    directions = [(turn.astype(float), NO_TURN), (np.where(lengths, robot.params, 0.0), NO_SCALE)]
+    G, why = [], []
+    for gx, reason in directions:
+        Jxg = J[:, :E] @ gx
+        if not np.any(gx) or not np.any(Jxg):
+            continue
+        gu = np.linalg.lstsq(J[:, E:], -Jxg, rcond=None)[0] if J.shape[1] > E else np.zeros(0)
+        g = np.concatenate([gx, gu])
+        if np.linalg.norm(J @ g) <= GAUGE_TOL * np.linalg.norm(Jxg):
+            G.append(g)
+            why.append(reason)
+    if not G:
+        return {}
+    G = np.column_stack(G)
+    Jg = J - (J @ G) @ np.linalg.solve(G.T @ G, G.T)
+    free = [n for n in names if n in cand or n not in robot.param_names]
     lens = [n for n in candidates if lengths[robot.index(n)]]
     longest = max(lens, key=lambda n: abs(robot.param(n)), default=None)
     order = [n for n in preference_order(robot, free) if n != longest]
-    gauged = identifiability(robot, data, free, J=J - np.outer(e, g) / (g @ g), blocks=blocks, first=order)
-    return [n for n in candidates if n in plain.identified and n not in gauged.identified]
+    gauged = set(identifiability(robot, data, free, J=Jg, blocks=blocks, first=order).identified)
+    held: list = []
+    if NO_TURN in why:  # a parameter of the same column as joint 1's turn (Hayati's beta1 where alpha1 = 90 deg)
+        t = J[:, :E] @ turn
+        for n in candidates:
+            c = J[:, robot.index(n)]
+            if robot.is_angle[robot.index(n)] and not turn[robot.index(n)] and \
+                    abs(c @ t) >= (1 - 1e-9) * np.linalg.norm(c) * np.linalg.norm(t) > 0:
+                held.append(n)
+    while True:  # a parameter held may leave a stand-in that the plain J admits
+        plain = identifiability(robot, data, [n for n in free if n not in held], J=J, blocks=blocks)
+        new = [n for n in candidates if n in plain.identified and n not in gauged and n not in held]
+        if not new:
+            break
+        held += new
+    return {n: NO_TURN if (NO_TURN in why and robot.is_angle[robot.index(n)]) else NO_SCALE for n in held}
 
 
-SCALE_TOL = 1e-6  # |J g - e| / |J_x g_x| below this: the data's own unknowns follow a uniform scale
+GAUGE_TOL = 0.05  # |J g| / |J_x g_x| at most this: the data's own unknowns follow g (residual-sized misfit)
 
 
 BLOCK_KINDS.extend([TouchPointBlock, PlaneBlock])  # stacked after the measured points and frames

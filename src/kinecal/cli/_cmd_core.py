@@ -15,6 +15,7 @@ import time
 from pathlib import Path
 
 from ._format import _jsonable, dumps_json, format_table
+from ._touch import add_artifact_arg, own_summary, own_table, simulate_touch_data, touch_note, with_artifact_arg
 
 
 # -- arguments shared by commands ---------------------------------------------------------------
@@ -370,7 +371,7 @@ def cmd_calibrate(args):
     _check_positive(args.sigma_mm, "--sigma-mm")
     _check_positive(args.sigma_deg, "--sigma-deg")
     robot = load_robot_arg(args)
-    data = load_data_arg(args, robot, args.data)
+    data = with_artifact_arg(args, load_data_arg(args, robot, args.data))
     if args.sigma_mm is not None or args.sigma_deg is not None:
         data = data.with_sigmas(None if args.sigma_mm is None else args.sigma_mm * 1e-3,
                                 None if args.sigma_deg is None else math.radians(args.sigma_deg))
@@ -395,6 +396,8 @@ def cmd_calibrate(args):
     with progress(f"calibrating: {len(fit)} rows, {len(kwargs['free'])} candidate parameters"):
         res = calibrate(robot, fit, **kwargs)
     summary = res.summary()
+    if res.block_params:  # the places, planes or artifact placement estimated with the robot (SI)
+        summary["estimated"] = own_summary(res)
     summary["outliers"] = [int(fit_idx[i]) for i in res.outliers]  # rows of the whole file
     summary["data"] = str(args.data)
     summary["robot"] = str(args.robot)
@@ -451,6 +454,8 @@ def calibration_text(args, robot, fit, res, summary, cv=None) -> str:
     out += [f"identified {len(res.identified)} of {len(robot.param_names)} parameters "
             f"(rank {res.rank}, condition number {res.condition_number:.3g} of the scaled Jacobian)", "",
             parameter_table(res), "", "held at their given values (not estimated):", held_table(res), ""]
+    if res.block_params:
+        out += [own_table(res), ""]
     used = res.used_rows if res.used_rows is not None else slice(None)
     n = len(res.errors_after[used])
     out.append(_error_line(f"fit rows ({n}), before", res.errors_before[used]))
@@ -479,8 +484,10 @@ def cmd_evaluate(args):
     from ..calibration._evaluate import evaluate
     check_robot_data_order("evaluate", args.robot_file, args.data)
     robot = load_robot_arg(args, args.robot_file)
-    data = load_data_arg(args, robot, args.data)
+    data = with_artifact_arg(args, load_data_arg(args, robot, args.data))
     out = evaluate(robot, data)
+    if touch_note(data):
+        out["touch_note"] = touch_note(data)
     errors = out.pop("errors_m")
     angles = out.pop("errors_rad")
     if args.worst is not None and args.worst < 1:
@@ -499,6 +506,8 @@ def cmd_evaluate(args):
     if "mean_deg" in out:
         rows.append(["orientation", "deg", f"{out['mean_deg']:.4f}", "", f"{out['max_deg']:.4f}"])
     print(format_table(["error", "unit", "mean", "rms", "max"], rows, left=2))
+    if "touch_note" in out:
+        print(out["touch_note"])
     if worst:
         print(f"\nthe {len(worst)} largest position errors:")
         print(format_table(["row", "file line", "position [mm]", "orientation [deg]"],
@@ -547,28 +556,45 @@ def cmd_simulate(args):
         actual, perturbation = robot, None
     from ..model._axes import in_space, measurements_in_space, model_joints, resolve_joint_space
     space = resolve_joint_space(robot, args.joint_space)
+    touch = args.touch_points is not None or args.planes is not None
     if args.joints:
         from ..plan._plan import read_joints  # warns on joints outside the limits, degrees as radians
         q = model_joints(robot, read_joints(args.joints, in_space(robot, space), joint_unit=args.joint_unit), space)
-    else:
+    elif args.poses is not None:
         q = random_configurations(robot, args.poses, rng)
+    elif not touch:
+        raise InputError("simulate needs --poses N, --joints POSES.csv, --touch-points P or --planes N")
+    if touch:
+        if args.orientation or args.outliers:
+            raise InputError("--touch-points / --planes: touches measure no orientation and take no --outliers")
+        data, artifact = simulate_touch_data(args, actual, rng)
+        q = data.q
+        if args.artifact_out:
+            if artifact is None:
+                raise InputError("--artifact-out: an artifact of places needs --touch-points")
+            check_output(args.artifact_out, inputs)
     n_poses = len(q)
     if not 0 <= args.outliers <= n_poses:
         raise InputError(f"--outliers {args.outliers}: must be between 0 and the number of poses ({n_poses})")
-    data = simulate_measurements(actual, q, rng, noise=args.noise_mm * 1e-3,
-                                 angle_noise=math.radians(args.noise_deg), orientation=args.orientation,
-                                 outliers=args.outliers, outlier_size=args.outlier_mm * 1e-3,
-                                 source=str(args.out))
+    if not touch:
+        data = simulate_measurements(actual, q, rng, noise=args.noise_mm * 1e-3,
+                                     angle_noise=math.radians(args.noise_deg), orientation=args.orientation,
+                                     outliers=args.outliers, outlier_size=args.outlier_mm * 1e-3,
+                                     source=str(args.out))
     meta = {"seed": seed, "poses": n_poses, "joints": args.joints, "noise_mm": args.noise_mm,
             "noise_deg": args.noise_deg if args.orientation else None, "orientation": args.orientation,
             "perturbation": perturbation, "units": "m, rad",
-            "outliers": [int(i) for i in data.meta["outliers"]], "outlier_mm": args.outlier_mm if args.outliers else None,
+            "outliers": [int(i) for i in data.meta.get("outliers", [])], "outlier_mm": args.outlier_mm if args.outliers else None,
+            **({"touch_points": args.touch_points or 0, "planes": args.planes or 0,
+                "touches_per_point": args.touches_per_point, "artifact": args.artifact_out} if touch else {}),
             "provenance": provenance(args, [("robot", args.robot), ("actual", args.actual), ("joints", args.joints)],
                                      seed=seed),
             "actual_robot": dict_from_robot(actual)}
     texts = {meta_path: dumps_json(meta)}  # every file's text first: a failure writes nothing
     if args.save_actual:
         texts[args.save_actual] = robot_file_text(actual, args.save_actual)
+    if touch and args.artifact_out:
+        texts[args.artifact_out] = artifact
     write_measurements(args.out, measurements_in_space(robot, data, space))
     for path, text in texts.items():
         write_atomic(path, text)
@@ -576,7 +602,8 @@ def cmd_simulate(args):
     print(f"wrote {n_poses} simulated measurements of {actual.name if args.actual else robot.name}"
           f"{' (perturbed)' if perturbation else ''} to {args.out} (seed {seed}, noise {args.noise_mm} mm"
           f"{f', {args.noise_deg} deg' if args.orientation else ''}); how: {meta_path}"
-          + (f"; actual robot: {args.save_actual}" if args.save_actual else ""))
+          + (f"; actual robot: {args.save_actual}" if args.save_actual else "")
+          + (f"; artifact layout: {args.artifact_out}" if touch and args.artifact_out else ""))
     return 0
 
 
@@ -730,6 +757,7 @@ def register(sub):
     add_data_args(p)
     add_points_args(p)
     add_columns_arg(p)
+    add_artifact_arg(p)
     p.set_defaults(func=cmd_calibrate)
 
     p = sub.add_parser("evaluate", help="errors of a model against measurements")
@@ -741,6 +769,7 @@ def register(sub):
     add_data_args(p)
     add_points_args(p)
     add_columns_arg(p)
+    add_artifact_arg(p)
     p.set_defaults(func=cmd_evaluate)
 
     p = sub.add_parser("simulate", help="write simulated measurements of a robot",
@@ -757,8 +786,11 @@ def register(sub):
     p.add_argument("--perturb-deg", type=float, metavar="Y",
                    help="with --perturb-mm: sigma of the joint angle errors in deg "
                         "(default: X mm at 1 m, i.e. X/1000 rad)")
-    where = p.add_mutually_exclusive_group(required=True)
+    where = p.add_mutually_exclusive_group()  # or --touch-points / --planes (cmd_simulate checks)
     where.add_argument("--poses", type=int, metavar="N", help="number of measurements, at random poses")
+    where.add_argument("--touch-points", type=int, metavar="P",
+                       help="touch data instead: P fixed places within reach (labels P1..), each touched "
+                            "--touches-per-point times in orientations varied by inverse kinematics")
     where.add_argument("--joints", metavar="POSES.csv",
                        help="measure at these configurations instead (the joint columns of any CSV, "
                             "e.g. a `kinecal plan` output; SI, or --joint-unit)")
@@ -775,6 +807,12 @@ def register(sub):
                    help="K rows (at random) get an extra error of --outlier-mm in a random direction (default 0)")
     p.add_argument("--outlier-mm", type=float, default=5.0, metavar="MM",
                    help="size of the outliers' extra error in mm (default 5)")
+    p.add_argument("--planes", type=int, metavar="N",
+                   help="touch data: also N planes through places within reach (labels F1..), random normals")
+    p.add_argument("--touches-per-point", type=int, default=8, metavar="T",
+                   help="touches of each place or plane (default 8)")
+    p.add_argument("--artifact-out", metavar="FILE",
+                   help="with --touch-points: also write the places' layout as an artifact file")
     p.add_argument("--seed", type=int, metavar="S", help="random seed (default: a fresh one, printed)")
     p.add_argument("--save-actual", metavar="FILE", help="also write the measured robot as a robot file (a URDF where FILE ends in .urdf)")
     p.set_defaults(func=cmd_simulate)

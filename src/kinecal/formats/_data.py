@@ -474,7 +474,7 @@ def read_measurements(path, robot, *, length_unit="m", joint_unit="rad", columns
                                  f"{key} must be positive")
             sig[key] = v
     meta = {"length_unit": length_unit, "joint_unit": joint_unit, "warnings": []}
-    for w in measurement_warnings(path, robot, Q, np.nan_to_num(P), lines, length_unit=length_unit, joint_unit=joint_unit,
+    for w in measurement_warnings(path, robot, Q, P, lines, length_unit=length_unit, joint_unit=joint_unit,
                                   rotvec=Rv if has_rot_cols else None):
         warn(w, meta["warnings"])
     return Measurements(Q, P, rot, has, sig.get("sigma_p"), sig.get("sigma_r"), lines - 1, str(path),

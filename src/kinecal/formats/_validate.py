@@ -167,11 +167,13 @@ def measurement_warnings(path, robot, q, position, lines, *, length_unit="m", jo
     """
     out = joint_warnings(path, robot, q, lines, joint_unit=joint_unit)
     lines = np.asarray(lines)
+    seen = np.all(np.isfinite(position), axis=1)  # a touch row (NaN) measured no point
+    position, plines = np.asarray(position)[seen], lines[seen]
     norm = np.linalg.norm(position, axis=1)
-    k = int(np.argmax(norm))
-    if norm[k] > MAX_POSITION_M:
+    k = int(np.argmax(norm)) if len(norm) else 0
+    if len(norm) and norm[k] > MAX_POSITION_M:
         hint = "millimetres read as metres? use --length-unit mm" if length_unit == "m" else "wrong unit?"
-        out.append(f"{path}: line {lines[k]}: a measured point {norm[k]:.6g} m from the origin: {hint}")
+        out.append(f"{path}: line {plines[k]}: a measured point {norm[k]:.6g} m from the origin: {hint}")
     if rotvec is not None and len(rotvec):
         angle = np.linalg.norm(rotvec, axis=1)
         long = np.flatnonzero(angle > MAX_ROTVEC_RAD)
@@ -182,7 +184,7 @@ def measurement_warnings(path, robot, q, position, lines, *, length_unit="m", jo
                        + ": degrees read as radians? rx, ry, rz are radians unless the header says "
                        "'rx (deg)'")
     reach = robot_reach(robot)
-    moving = len(q) >= 3 and np.ptp(q, axis=0).max() > 0.1
+    moving = len(position) >= 3 and np.ptp(q[seen], axis=0).max() > 0.1
     if reach > 0.1 and moving and np.ptp(position, axis=0).max() < 1e-2 * reach:
         spread = np.ptp(position, axis=0).max()
         out.append(f"{path}: the measured points all lie within {spread * 1e3:.3g} mm of each other, "
