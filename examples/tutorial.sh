@@ -57,3 +57,9 @@ for cmd, refusal in steps:
         assert run.returncode == 2 and said == refusal, f"README Next: `{cmd}` said\n{said}\nnot\n{refusal}"
     print()
 PYEOF
+# 6. no instrument: a touch probe at 8 places of a sphere plate whose layout a CMM measured
+#    (docs/tutorial.md, section 9, has the same session with its output explained)
+run simulate --robot ur5 --perturb-mm 0.5 --perturb-deg 0.1 --touch-points 8 --touches-per-point 8 \
+    --noise-mm 0.01 --seed 3 --out "$OUT/touch.csv" --artifact-out "$OUT/plate.csv"
+run calibrate "$OUT/touch.csv" --robot ur5 --artifact "$OUT/plate.csv" --holdout 0.25 --seed 1 \
+    --out "$OUT/plate-cal.yaml"

@@ -14,6 +14,7 @@ from kinecal.compensation._compensate import solve_ik
 from kinecal.compensation._touches import simulate_touches
 from kinecal.formats import Measurements, read_measurements
 from kinecal.formats._touch import Artifact, read_artifact, with_artifact
+from kinecal.report._report import _estimated_section
 from test_blocks import _central_difference  # the blocks' central differences, one for both files
 
 HEADER = "q1,q2,q3,q4,q5,q6,x,y,z,point,plane,sigma_p\n"
@@ -121,6 +122,8 @@ def test_touch_points_alone_hold_the_base_and_one_length_for_the_scale():
     # 0.5 mm error, a few mm at most
     places = np.array([res.block_params[n] for n in names]).reshape(8, 3)
     assert np.abs(places - data.meta["places"]).max() < 5e-3
+    section = _estimated_section(res)  # the report's table of them
+    assert 'id="estimated"' in section and "<code>point.P8.z</code>" in section and section.count("<tr") == 1 + 24
 
 
 def test_an_artifact_gives_the_scale_distances_at_the_noise_floor():
@@ -220,3 +223,41 @@ def test_cli_simulates_touches_with_an_artifact_and_calibrates_against_it(tmp_pa
     missing.write_text("point,x,y,z\nP1,0,0,0\nP2,1,0,0\nP9,0,1,0\n")
     assert main(["calibrate", str(data), "--robot", "ur5", "--out", str(tmp_path / "c3.yaml"), "--artifact", str(missing)]) == 2
     assert "point 'P3' is not in the artifact" in capsys.readouterr().err
+
+
+def test_measured_points_and_touches_in_one_fit_give_the_frame_and_the_scale():
+    nominal, real = _real()
+    touches = simulate_touches(real, 4, 6, 11, planes=2, noise=1e-5)
+    pts = kinecal.simulate_measurements(real, kinecal.calibration.random_configurations(real, 12, 12), 13, noise=1e-5)
+    M = len(touches) + len(pts)
+    both = Measurements(np.vstack([pts.q, touches.q]), np.vstack([pts.position, touches.position]),
+                        sigma_p=np.r_[np.full(len(pts), 1e-5), np.full(len(touches), 2e-5)],
+                        has_position=np.r_[np.ones(len(pts), bool), np.zeros(len(touches), bool)],
+                        point=np.r_[np.full(len(pts), -1), touches.point], plane=np.r_[np.full(len(pts), -1), touches.plane],
+                        labels=touches.labels, source="mixed")
+    assert len(both) == M
+    res = kinecal.calibrate(nominal, both)
+    assert res.success and {"base.x", "base.yaw", "theta2"} <= set(res.identified)
+    assert not any(why.startswith((NO_FRAME, NO_SCALE, NO_TURN)) for why in res.unidentifiable.values())
+    assert _distance_error(res.robot, real) < 3e-5
+    # the places, in the measurement frame now, where the actual robot put them
+    places = np.array([[res.block_params[f"point.P{i}.{k}"] for k in "xyz"] for i in range(1, 5)])
+    assert np.abs(places - touches.meta["places"]).max() < 1e-4
+
+
+def test_an_outlying_touch_is_flagged_and_held_out_touches_are_judged_against_the_fitted_places():
+    nominal, real = _real()
+    data = simulate_touches(real, 8, 8, 2, noise=1e-5)
+    data = with_artifact(data, Artifact("point", data.labels["point"], data.meta["places"], np.zeros(8), "plate"))
+    q = data.q.copy()
+    q[13, 1] += 3e-3  # a touch 2 mm off its place: the probe slipped
+    bad = Measurements(q, data.position, sigma_p=1e-5, has_position=data.has_position, point=data.point,
+                       labels=data.labels, meta=data.meta, source="slipped")
+    # least squares moves the place by an eighth of the slip and flags its other touches with
+    # it; a robust loss keeps the place, and flags the one
+    lin = kinecal.calibrate(nominal, bad)
+    assert 13 in lin.outliers and set(lin.outliers) <= set(range(8, 16))
+    res = kinecal.calibrate(nominal, bad, loss="huber")
+    assert res.outliers == (13,)
+    cv = kinecal.calibration.cross_validate(nominal, data, k=4, rng=5)
+    assert 1e-6 < cv["rms_mm"] * 1e-3 < 5e-5  # near the 10 um noise, and not the 0 a lone touch's own mean would give

@@ -4,21 +4,27 @@ from __future__ import annotations
 
 import numpy as np
 
+from ._blocks import blocks_for, own_names
 from ._identify import calibrate, row_errors
 from ..formats._validate import check_finite_errors
 from .._progress import report
 from .._errors import InputError
 
 
-def evaluate(robot, data) -> dict:
+def evaluate(robot, data, blocks=None, own=None) -> dict:
     """Errors of a model against measurements (INTERFACE.md ``evaluate``).
+
+    ``blocks`` and ``own`` (default: those of ``data`` at their start) judge rows that measured
+    no point: a touch row against the place or plane a fit estimated (:func:`fitted_own`),
+    or, by default, against its label's place or plane fitted to ``robot``'s tool points
+    (the touches' scatter).
 
     Returns
     -------
     dict with n, mean_mm, rms_mm, max_mm (and mean_deg, max_deg with orientation), and
     ``errors_m`` / ``errors_rad`` per row (arrays)
     """
-    pos, ang = row_errors(robot, data)
+    pos, ang = row_errors(robot, data, blocks, own)
     check_finite_errors(robot, data, pos)  # never `mean inf`
     out = _error_stats(pos)
     if np.any(np.isfinite(ang)):
@@ -27,6 +33,12 @@ def evaluate(robot, data) -> dict:
     out["errors_m"] = pos
     out["errors_rad"] = ang
     return out
+
+
+def fitted_own(result, blocks) -> np.ndarray:
+    """The own unknowns a calibration with ``blocks`` estimated, in the blocks' order: what
+    judges rows it did not fit (a held-out touch against the fitted place)."""
+    return np.array([result.block_params[n] for n in own_names(blocks)])
 
 
 def split_holdout(n, fraction, rng=None):
@@ -65,8 +77,9 @@ def cross_validate(robot, data, k=5, rng=None, flagged=(), **kwargs) -> dict:
         report(i / k, f"fold {i + 1} of {k}")
         f = np.sort(f)
         train = np.setdiff1d(np.arange(n), f)
-        res = calibrate(robot, data.subset(train), **kwargs)
-        errs[f], _ = row_errors(res.robot, data.subset(f))
+        blocks = blocks_for(data.subset(train))  # the fold's places / planes judge its held-out touches
+        res = calibrate(robot, data.subset(train), blocks=blocks, **kwargs)
+        errs[f], _ = row_errors(res.robot, data.subset(f), blocks, fitted_own(res, blocks))
         out.append(_error_stats(errs[f[good[f]]]))
     return {"k": k, "folds": out, **_error_stats(errs[good]), "all": _error_stats(errs),
             "flagged": int(n - good.sum())}

@@ -323,11 +323,12 @@ def _check_positive(value, flag):
         raise InputError(f"{flag} {value}: must be a positive number")
 
 
-def holdout_errors(before_robot, after_robot, data, prefix="holdout_") -> dict:
-    """Position (and orientation) errors on rows not used for fitting, before and after."""
+def holdout_errors(before_robot, after_robot, data, prefix="holdout_", blocks=None, own=(None, None)) -> dict:
+    """Position (and orientation) errors on rows not used for fitting, before and after; a
+    touch row against the place or plane of ``blocks`` at ``own`` (before, after)."""
     from ..calibration._evaluate import evaluate
-    b = evaluate(before_robot, data)
-    a = evaluate(after_robot, data)
+    b = evaluate(before_robot, data, blocks, own[0])
+    a = evaluate(after_robot, data, blocks, own[1])
     out = {f"{prefix}n": a["n"]}
     for k in ("mean_mm", "rms_mm", "max_mm", "mean_deg", "max_deg"):
         if k in a:
@@ -351,7 +352,8 @@ def cmd_calibrate(args):
 
     from .. import __version__
     from ..calibration._errormodels import candidate_parameters
-    from ..calibration._evaluate import cross_validate, split_holdout
+    from ..calibration._blocks import blocks_for, own_start
+    from ..calibration._evaluate import cross_validate, fitted_own, split_holdout
     from ..calibration._identify import calibrate
     from ..formats._io import commit_outputs, write_atomic
     from ..formats._robotfile import robot_file_text
@@ -393,8 +395,9 @@ def cmd_calibrate(args):
                   prior_sigma_length=None if args.prior_sigma_mm is None else args.prior_sigma_mm * 1e-3,
                   prior_sigma_angle=None if args.prior_sigma_deg is None else math.radians(args.prior_sigma_deg),
                   drop_outliers=args.drop_outliers)
+    blocks = blocks_for(fit)  # kept: they judge the held-out rows (a touch against its fitted place)
     with progress(f"calibrating: {len(fit)} rows, {len(kwargs['free'])} candidate parameters"):
-        res = calibrate(robot, fit, **kwargs)
+        res = calibrate(robot, fit, blocks=blocks, **kwargs)
     summary = res.summary()
     if res.block_params:  # the places, planes or artifact placement estimated with the robot (SI)
         summary["estimated"] = own_summary(res)
@@ -406,7 +409,8 @@ def cmd_calibrate(args):
     if seed is not None:
         summary["seed"] = seed
     if held is not None:
-        summary.update(holdout_errors(robot, res.robot, held))
+        summary.update(holdout_errors(robot, res.robot, held, blocks=blocks,
+                                      own=(own_start(robot, fit, blocks), fitted_own(res, blocks))))
         summary["holdout_fraction"] = args.holdout
         summary["holdout_rows"] = [int(i) for i in ho_idx]
     cv = None

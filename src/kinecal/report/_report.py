@@ -168,6 +168,26 @@ def _parameter_section(result):
             f'of freedom times it.</p>{table}</section>')
 
 
+def _estimated_section(result):
+    """The residual blocks' own unknowns (touched places, planes, an artifact's placement),
+    estimated with the robot: '' where the data have none."""
+    if not result.block_params:
+        return ""
+    rows = []
+    for name, v in result.block_params.items():
+        mm = name.endswith((".x", ".y", ".z", ".offset"))
+        s, unit = (MM, "mm") if mm else (DEG, "deg")
+        se = result.block_std_errors.get(name)
+        rows.append(([f"<code>{_e(name)}</code>", unit, _num(v * s), _num(None if se is None else se * s),
+                      _e(result.block_unidentifiable.get(name, "estimated"))], ""))
+    return ('<section id="estimated"><h2>Estimated with the robot</h2><p>The unknowns of the data '
+            'themselves, fitted with the robot\'s parameters: the places a probe touched, the planes it '
+            'touched (two angles of a tangent update of the start normal and the offset), or an '
+            'artifact\'s placement (translation and rotation vector). Touch rows carry no measurement '
+            'frame: these are in the calibrated model\'s base frame.</p>'
+            f'{_table(["unknown", "unit", "value", "std. error", "status"], rows, "numbers")}</section>')
+
+
 def _dh_section(result):
     if result.robot.convention is Convention.CHAIN:
         return ""
@@ -438,7 +458,7 @@ def render_report(result, *, holdout=None, data=None, provenance=None, cv=None) 
             f'parameters identified. Lengths in mm, angles in degrees.</p>',
             _verdict_section(result, cv), _warning_section(result, notes),
             _summary_section(result, errs, holdout, data, cv),
-            _picture_section(pics, notes), _parameter_section(result), _dh_section(result),
+            _picture_section(pics, notes), _parameter_section(result), _estimated_section(result), _dh_section(result),
             _residual_section(result, data, holdout), _identifiability_section(result),
             _outlier_section(result, data, errs), _provenance_section(result, data, holdout, provenance)]
     return ("<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">"
