@@ -261,3 +261,31 @@ def test_an_outlying_touch_is_flagged_and_held_out_touches_are_judged_against_th
     assert res.outliers == (13,)
     cv = kinecal.calibration.cross_validate(nominal, data, k=4, rng=5)
     assert 1e-6 < cv["rms_mm"] * 1e-3 < 5e-5  # near the 10 um noise, and not the 0 a lone touch's own mean would give
+
+
+def test_planned_touches_identify_more_than_random_ones_at_the_same_places():
+    from kinecal.compensation._touches import touch_candidates
+    from kinecal.plan._touch import plan_touches
+    robot = kinecal.load_robot("ur5")
+    rng = np.random.default_rng(21)
+    places = kinecal.forward_kinematics(robot, kinecal.calibration.random_configurations(robot, 4, rng))[:, :3, 3]
+    q, point = touch_candidates(robot, places, 80, rng)
+    plan = plan_touches(robot, q, point, ("A", "B", "C", "D"), 6, rng=22)
+    assert np.bincount(plan.point, minlength=4).tolist() == [6] * 4
+    tool = kinecal.forward_kinematics(robot, plan.q)[:, :3, 3]
+    assert np.abs(tool - places[plan.point]).max() < 1e-6  # every planned touch reaches its place
+    assert plan.log_det > plan.log_det_random + 1.0  # D-optimal beats random by a factor e in det M
+    assert "point.A.x" in plan.identified and "base.x" not in plan.identified
+
+
+def test_cli_plans_touches_and_refuses_too_few(tmp_path, capsys):
+    out = tmp_path / "touches.csv"
+    assert main(["plan", "--robot", "ur5", "--touch-points", "3", "--touches-per-point", "4",
+                 "--touch-candidates", "40", "--seed", "2", "--out", str(out)]) == 0
+    said = capsys.readouterr().out
+    assert "planned 4 touches at each of 3 places (seed 2)" in said and "for as many drawn at random" in said
+    rows = out.read_text().splitlines()
+    assert rows[0] == "q1,q2,q3,q4,q5,q6,point" and len(rows) == 13 and rows[-1].endswith(",P3")
+    assert main(["plan", "--robot", "ur5", "--touch-points", "3", "--touches-per-point", "1",
+                 "--out", str(tmp_path / "t2.csv")]) == 2
+    assert "a place needs at least 2 touches" in capsys.readouterr().err and not (tmp_path / "t2.csv").exists()

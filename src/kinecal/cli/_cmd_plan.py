@@ -6,6 +6,7 @@ import math
 
 from ._cmd_core import add_joint_space_arg, add_robot_args, check_output, load_robot_arg, print_json, progress
 from .._errors import InputError
+from ._cmd_plan_touch import add_plan_touch_args, cmd_plan_touches
 
 
 def _floats(text, n, flag):
@@ -93,6 +94,9 @@ def cmd_plan(args):
     sigma_p, sigma_r = _noise(args)
     fix = [s for s in (args.fix or "").split(",") if s.strip()]
     free = candidate_parameters(robot, args.model)
+    if args.touch_points is not None or args.touch_places:  # touches at fixed places (cli._touch)
+        held = set(robot.select(fix)) if fix else set()
+        return cmd_plan_touches(args, robot, [n for n in robot.select(free) if n not in held])
     if args.predict:
         if args.poses is not None or args.out or args.keep:
             raise InputError("plan --predict FILE takes no --poses, --out or --keep")
@@ -201,4 +205,5 @@ def register(sub):
     p.add_argument("--no-bound", action="store_true",
                    help="skip the bound on what any N candidate poses could reach (the efficiency line)")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    add_plan_touch_args(p)
     p.set_defaults(func=cmd_plan)

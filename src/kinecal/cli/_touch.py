@@ -72,3 +72,4 @@ def simulate_touch_data(args, actual, rng):
     lines = ["point,x,y,z"] + [f"{lab},{x!r},{y!r},{z!r}" for lab, (x, y, z)
                                in zip(data.labels["point"], data.meta["places"].tolist())]
     return data, ("\n".join(lines) + "\n" if P else None)
+

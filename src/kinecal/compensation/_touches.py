@@ -86,3 +86,26 @@ def simulate_touches(robot, n_points=0, touches=8, rng=None, *, planes=0, noise=
     return Measurements(q, np.full((K, 3), np.nan), sigma_p=max(noise, 1e-6), source=source,
                         joint_names=tuple(robot.joint_names), meta=meta, has_position=np.zeros(K, dtype=bool),
                         point=point, plane=plane, labels=labels)
+
+
+def touch_candidates(robot, places, k, rng=None, *, spread=0.4):
+    """Up to ``k`` configurations per place that put ``robot``'s tool point at it, by inverse
+    kinematics (position only) from random configurations within the limits; those that do
+    not converge within the limits are dropped.
+
+    Parameters
+    ----------
+    places : array, shape (P, 3) (m)
+    k : int, starts per place
+
+    Returns
+    -------
+    q : array, shape (N, n); point : array of int, shape (N,), each row's place
+    """
+    rng = np.random.default_rng(rng)
+    places = np.asarray(places, dtype=float)
+    which = np.repeat(np.arange(len(places)), k)
+    q0 = random_configurations(robot, len(which), rng)
+    q = _touch(robot, places[which], q0, rng, spread, tries=1)
+    ok = ~np.isnan(q[:, 0])
+    return q[ok], which[ok]

@@ -1,0 +1,69 @@
+"""Command: plan --touch-points / --touch-places (the touches that identify most at fixed places;
+docs/planning.md, "Touches at fixed places")."""
+
+from __future__ import annotations
+
+from ._cmd_core import check_output, print_json, progress
+
+
+def add_plan_touch_args(p):
+    p.add_argument("--touch-points", type=int, metavar="P",
+                   help="plan touches instead: at P places within reach (random, --seed)")
+    p.add_argument("--touch-places", metavar="FILE",
+                   help="plan touches at these places (rows point,x,y,z in the robot's base frame, m)")
+    p.add_argument("--touches-per-point", type=int, default=8, metavar="T",
+                   help="with --touch-points/--touch-places: touches per place (default 8)")
+    p.add_argument("--touch-candidates", type=int, default=200, metavar="K",
+                   help="with --touch-points/--touch-places: inverse-kinematics starts per place (default 200)")
+
+
+def cmd_plan_touches(args, robot, free):
+    """``plan --touch-points P | --touch-places FILE``: the touches' joints (with a ``point``
+    column) that identify most, greedy D-optimal over inverse-kinematics candidates."""
+    import numpy as np
+    from .._errors import InputError
+    from ..compensation._touches import touch_candidates
+    from ..formats._io import commit_outputs, write_atomic
+    from ..formats._touch import read_artifact
+    from ..model._kinematics import forward_kinematics, random_configurations
+    from ..plan._plan import resolve_seed
+    from ..plan._touch import plan_touches
+    if args.predict or args.keep or args.poses is not None or not args.out:
+        raise InputError("plan --touch-points/--touch-places: give --out, and no --poses, --predict or --keep")
+    if args.touch_points is not None and args.touch_places:
+        raise InputError("plan: --touch-points or --touch-places, not both")
+    if args.touch_candidates < args.touches_per_point:
+        raise InputError(f"--touch-candidates {args.touch_candidates}: fewer than --touches-per-point")
+    check_output(args.out, (args.robot, args.touch_places))
+    seed = resolve_seed(args.seed)
+    rng = np.random.default_rng(seed)
+    if args.touch_places:
+        art = read_artifact(args.touch_places, length_unit="m")
+        if art.kind != "point":
+            raise InputError(f"{args.touch_places}: --touch-places takes places (point,x,y,z), not planes")
+        labels, places = art.labels, art.points
+    else:
+        if args.touch_points < 1:
+            raise InputError(f"--touch-points {args.touch_points}: at least one place")
+        labels = tuple(f"P{i + 1}" for i in range(args.touch_points))
+        places = forward_kinematics(robot, random_configurations(robot, args.touch_points, rng))[:, :3, 3]
+    with progress(f"planning {args.touches_per_point} touches at each of {len(labels)} places"):
+        q, point = touch_candidates(robot, places, args.touch_candidates, rng)
+        plan = plan_touches(robot, q, point, labels, args.touches_per_point, rng=rng, free=free,
+                            sigma=args.noise_mm * 1e-3)
+    names = list(robot.joint_names if robot.joint_names else [f"q{i + 1}" for i in range(robot.n_joints)])
+    rows = [",".join(names + ["point"])] + [",".join(repr(float(v)) for v in r) + "," + labels[j]
+                                            for r, j in zip(plan.q, plan.point)]
+    write_atomic(args.out, "\n".join(rows) + "\n")
+    commit_outputs()
+    out = {"out": str(args.out), "seed": seed, "places": len(labels), "touches_per_point": args.touches_per_point,
+           "candidates": int(len(q)), "identified": list(plan.identified), "log_det": plan.log_det,
+           "log_det_random": plan.log_det_random}
+    if args.json:
+        print_json(out)
+    else:
+        print(f"planned {args.touches_per_point} touches at each of {len(labels)} places (seed {seed}), "
+              f"from {len(q)} reachable orientations: log det M {plan.log_det:.4f} (D, column-scaled), "
+              f"{plan.log_det_random:.4f} for as many drawn at random; {len(plan.identified)} unknowns "
+              f"identified; wrote {args.out}")
+    return 0

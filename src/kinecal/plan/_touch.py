@@ -1,0 +1,117 @@
+"""Planning touches: at fixed places, the orientations that identify most (issue 17).
+
+The candidates are joint configurations that put the tool point at one of the places (the
+command line finds them by inverse kinematics, a layer above); every row's Jacobian is the
+touch block's (``calibration._touch``): by the robot's identifiable parameters and by the
+places (or an artifact's placement), column-scaled as :func:`~kinecal.plan._plan.design_search`
+takes it. The design is greedy D-optimal (``log det`` of the information, by the matrix
+determinant lemma of ``plan._plan``) with a quota per place: every place gets its ``T``
+touches.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .._errors import InputError
+from ..calibration._blocks import block_residuals, blocks_for, parameter_names
+from ..calibration._identifiability import identifiability
+from ..formats._data import Measurements
+from ._plan import _information, _rank_update, _scores
+
+
+@dataclass(frozen=True)
+class TouchPlan:
+    """The planned touches.
+
+    Attributes
+    ----------
+    q : array, shape (P * T, n), the joints, place by place
+    point : array of int, shape (P * T,), each row's place (index into ``labels``)
+    labels : tuple of str
+    identified : tuple of str, the unknowns the plan's Jacobian identifies (robot's, then places')
+    log_det : float, of the plan's column-scaled information matrix (the D criterion)
+    log_det_random : float, of T candidates per place drawn at random (the same seed), for comparison
+    """
+
+    q: np.ndarray
+    point: np.ndarray
+    labels: tuple
+    identified: tuple
+    log_det: float
+    log_det_random: float
+
+
+def touch_rows(robot, q, point, labels, sigma=1e-5, meta=None) -> Measurements:
+    """Touch rows of ``robot`` at joints ``q`` (M, n) with place labels ``point`` (M,)."""
+    M = len(q)
+    return Measurements(q, np.full((M, 3), np.nan), sigma_p=sigma, has_position=np.zeros(M, dtype=bool),
+                        point=point, labels={"point": tuple(labels)}, meta=dict(meta or {}),
+                        source="touch candidates", joint_names=tuple(robot.joint_names))
+
+
+def plan_touches(robot, q, point, labels, touches, *, rng=None, free=None, sigma=1e-5, meta=None) -> TouchPlan:
+    """Choose ``touches`` of the candidate configurations of each place.
+
+    Parameters
+    ----------
+    robot : Robot, the nominal model
+    q : array, shape (N, n), candidate joints, each putting the tool point at its place
+    point : array of int, shape (N,), the candidate's place (index into ``labels``)
+    labels : sequence of str, P places
+    touches : int, T per place (at least 2)
+    rng : seed of the random design it is compared with
+    free : sequence of str, optional: the robot's candidate parameters (default all)
+    sigma : float (m), the probe's noise per axis (the weights; the design does not depend on it)
+    meta : dict, optional, the data's ``meta`` (an ``"artifact"`` there: the placement's unknowns)
+    """
+    q, point = np.asarray(q, dtype=float), np.asarray(point, dtype=np.int64)
+    P = len(labels)
+    counts = np.bincount(point, minlength=P)
+    if touches < 2:
+        raise InputError(f"--touches-per-point {touches}: a place needs at least 2 touches")
+    short = np.flatnonzero(counts < touches)
+    if len(short):
+        raise InputError(f"place {labels[short[0]]!r}: {counts[short[0]]} reachable candidate orientations "
+                         f"for {touches} touches")
+    data = touch_rows(robot, q, point, labels, sigma, meta)
+    blocks = blocks_for(data)
+    names = parameter_names(robot, blocks)
+    cand = list(robot.param_names if free is None else free)
+    held = {n: w for b in blocks for n, w in b.holds(robot, data, cand).items()}
+    cand = [n for n in cand if n not in held] + [n for n in names if n not in robot.param_names]
+    rs, Js = block_residuals(robot, data, blocks)
+    J = np.vstack(Js)
+    ident = identifiability(robot, data, cand, J=J, blocks=blocks)
+    cols = [names.index(n) for n in ident.identified]
+    A = J[:, cols]
+    A = A / np.maximum(np.linalg.norm(A, axis=0), 1e-300) * np.sqrt(len(q) / (P * touches))
+    U = A.reshape(len(q), 3, len(cols))
+    chosen = _greedy_quota(U, point, touches)
+    rng = np.random.default_rng(rng)
+    random = np.concatenate([rng.choice(np.flatnonzero(point == j), touches, replace=False) for j in range(P)])
+    logdet = lambda idx: float(np.linalg.slogdet(_information(None, U[idx], U.shape[2]))[1])  # noqa: E731
+    order = np.argsort(point[chosen], kind="stable")
+    chosen = chosen[order]
+    return TouchPlan(q[chosen], point[chosen], tuple(labels), tuple(ident.identified), logdet(chosen), logdet(random))
+
+
+def _greedy_quota(U, group, quota) -> np.ndarray:
+    """Greedy D-optimal choice of ``quota`` rows of each group: the candidate whose rows
+    ``U_i (r, p)`` raise ``log det M`` most, among groups not yet full, one at a time."""
+    N, r, p = U.shape
+    Ainv = np.linalg.inv(_information(None, None, p))
+    free = np.ones(N, dtype=bool)
+    left = np.full(group.max() + 1, quota)
+    chosen = []
+    for _ in range(quota * len(left)):
+        g = _scores(Ainv, U, "D", None, +1)
+        g[~free | (left[group] == 0)] = -np.inf
+        j = int(np.argmax(g))
+        chosen.append(j)
+        free[j] = False
+        left[group[j]] -= 1
+        Ainv = _rank_update(Ainv, U[j], +1)
+    return np.array(chosen, dtype=int)
