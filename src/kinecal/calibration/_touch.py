@@ -18,10 +18,11 @@ own unknowns are the placement only (translation ``t`` and rotation vector ``w``
 
     c_l = exp([w]x) a_l + t          n_l = exp([w]x) m_l,  d_l = o_l + n_l . t
 
-Touch data carry no measurement frame: the base is absorbed by the places (or planes, or the
-placement) and is named as such. Without an artifact (or a measured point) they carry no
-length scale either: every length times ``s`` with the places times ``s`` fits as well; the
-length held for it is named (:func:`gauge_holds`).
+Touch data alone carry no measurement frame: the base is absorbed by the places (or planes,
+or the placement), and so is a turn of the whole arm about joint 1's axis; without an
+artifact that fixes it they carry no length scale either (every length times ``s`` with the
+places times ``s`` fits as well). The calibration holds and names them (``Block.holds``,
+:func:`gauge_holds`); with measured points in the same data it holds none.
 """
 
 from __future__ import annotations
@@ -32,7 +33,7 @@ import numpy as np
 
 from ._blocks import BLOCK_KINDS, Block, _mask_rows, block_residuals, blocks_for, parameter_names
 from ._identifiability import identifiability, preference_order
-from ..model._kinematics import forward_kinematics, identification_jacobian
+from ..model._kinematics import forward_kinematics
 from ..model._transforms import kabsch, matrix_from_rotvec, rotvec_from_matrix, skew
 
 NO_FRAME = "touch data carry no measurement frame (the touched places absorb the base)"
@@ -71,8 +72,8 @@ def _placement_start(src, dst):
 
 
 class _TouchBlock(Block):
-    """What touch blocks share: the rows of one label kind, sigma_p, the base unseen and the
-    length the missing scale costs."""
+    """What touch blocks share: the rows of one label kind, their sigma_p, the artifact mode,
+    and what touch data alone cannot fix (:meth:`holds`)."""
 
     label_kind = "point"
 
@@ -104,9 +105,6 @@ class _TouchBlock(Block):
     def sigma(self, data):
         return data.sigma_p[self.rows(data)]
 
-    def start(self, robot, data):
-        return self._start(robot, data)
-
     def holds(self, robot, data, candidates):
         """For touch data alone (no measured point): the base, joint 1's turn and a length
         (:func:`gauge_holds`), judged once for all the touch kinds (by the first of them)."""
@@ -130,7 +128,7 @@ class TouchPointBlock(_TouchBlock):
     def _own_names(self):
         return tuple(f"point.{lab}.{k}" for lab in self.labels for k in "xyz")
 
-    def _start(self, robot, data):
+    def start(self, robot, data):
         h = self.rows(data)
         means = _label_means(_tool_points(robot, data, h), self.label(data), len(self.labels))
         if self.artifact is None:
@@ -193,7 +191,7 @@ class PlaneBlock(_TouchBlock):
             N[j], D[j] = n, n @ c
         return N, D
 
-    def _start(self, robot, data):
+    def start(self, robot, data):
         N, D = self._fit(robot, data)
         if self.artifact is not None:
             seen = np.unique(self.label(data))

@@ -44,7 +44,7 @@ class TouchPlan:
     log_det_random: float
 
 
-def touch_rows(robot, q, point, labels, sigma=1e-5, meta=None) -> Measurements:
+def candidate_rows(robot, q, point, labels, sigma=1e-5, meta=None) -> Measurements:
     """Touch rows of ``robot`` at joints ``q`` (M, n) with place labels ``point`` (M,)."""
     M = len(q)
     return Measurements(q, np.full((M, 3), np.nan), sigma_p=sigma, has_position=np.zeros(M, dtype=bool),
@@ -76,7 +76,7 @@ def plan_touches(robot, q, point, labels, touches, *, rng=None, free=None, sigma
     if len(short):
         raise InputError(f"place {labels[short[0]]!r}: {counts[short[0]]} reachable candidate orientations "
                          f"for {touches} touches")
-    data = touch_rows(robot, q, point, labels, sigma, meta)
+    data = candidate_rows(robot, q, point, labels, sigma, meta)
     blocks = blocks_for(data)
     names = parameter_names(robot, blocks)
     cand = list(robot.param_names if free is None else free)
