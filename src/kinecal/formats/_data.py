@@ -497,7 +497,10 @@ def write_measurements(path, data: Measurements, joint_names=None, extra=None) -
     kinds = [k for k in ("point", "plane") if data.labels.get(k)]  # touch rows: a label, x, y, z blank
     buf = io.StringIO()
     buf.write(",".join(cols + kinds) + "\n")
-    for i, r in enumerate(table):
+    if not kinds:  # measured points only: every cell a number
+        for r in table:
+            buf.write(",".join(repr(float(v)) for v in r) + "\n")
+    for i, r in enumerate(table if kinds else ()):
         buf.write(",".join("" if v != v else repr(float(v)) for v in r)
                   + "".join("," + (data.labels[k][getattr(data, k)[i]] if getattr(data, k)[i] >= 0 else "")
                             for k in kinds) + "\n")
