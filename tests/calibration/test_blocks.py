@@ -169,15 +169,16 @@ def test_the_solver_and_the_identifiability_know_no_kind_of_measurement_by_name(
 
 
 def test_the_report_lists_each_kind_and_the_unknowns_of_the_measurements():
+    """The unknowns of a kind it does not know by name; each kind's errors where there are several."""
     nominal = kinecal.load_robot("ur5")
     real = kinecal.calibration.random_robot(nominal, np.random.default_rng(9))
     clean = _data(real, n=40, seed=14, orientation=False)
     data = Measurements(clean.q, clean.position + np.array([1e-3, 2e-3, 0.0]), sigma_p=1e-4, source="shifted")
     res = kinecal.calibrate(nominal, data, blocks=(OffsetPoint(),), register=False)
     html = render_report(res, data=data)
-    assert 'id="kinds"' in html and "shifted position" in html
+    assert 'id="estimated"' in html
     for n in OffsetPoint.names:
-        assert f"<td>{n}</td>" in html
+        assert f"<code>{n}</code>" in html
     # a file of measured points only: no such section (nothing to add to the summary)
     plain = kinecal.calibrate(nominal, clean)
     assert 'id="kinds"' not in render_report(plain, data=clean)

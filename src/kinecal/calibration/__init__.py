@@ -3,6 +3,7 @@
 from typing import TYPE_CHECKING
 
 from .._lazy import lazy_exports
+from . import _touch  # noqa: F401 (registers the touch point and plane blocks in BLOCK_KINDS)
 
 __getattr__, __dir__, __all__ = lazy_exports(__name__, {
     '._identify': ('CalibrationResult', 'SECOND_LOOK_TOL', 'calibrate', 'register_frames'),
@@ -12,6 +13,7 @@ __getattr__, __dir__, __all__ = lazy_exports(__name__, {
     '._evaluate': ('cross_validate', 'evaluate', 'split_holdout'),
     '._prediction': ('predicted_position_std', 'predicted_workspace_error'),
     '._errormodels': ('candidate_parameters', 'dh_from_chain', 'select_by_press'),
+    '._touch': ('PlaneBlock', 'TouchPointBlock'),
     '._simulate': ('random_configurations', 'random_robot', 'simulate_measurements'),
     '._trials': ('summarise_trials', 'tracker_trial', 'uncertainty_trial'),
     '._trust': ('format_verdict', 'verdict'),
@@ -26,6 +28,7 @@ if TYPE_CHECKING:  # the same names for type checkers (tests/test_public_api.py 
     from ._evaluate import cross_validate, evaluate, split_holdout
     from ._prediction import predicted_position_std, predicted_workspace_error
     from ._errormodels import candidate_parameters, dh_from_chain, select_by_press
+    from ._touch import PlaneBlock, TouchPointBlock
     from ._simulate import random_configurations, random_robot, simulate_measurements
     from ._trials import summarise_trials, tracker_trial, uncertainty_trial
     from ._trust import format_verdict, verdict

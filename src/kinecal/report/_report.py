@@ -175,6 +175,26 @@ def _parameter_section(result):
             f'of freedom times it.</p>{table}</section>')
 
 
+def _estimated_section(result):
+    """The residual blocks' own unknowns (touched places, planes, an artifact's placement),
+    estimated with the robot: '' where the data have none."""
+    if not result.block_params:
+        return ""
+    rows = []
+    for name, v in result.block_params.items():
+        mm = name.endswith((".x", ".y", ".z", ".offset"))
+        s, unit = (MM, "mm") if mm else (DEG, "deg")
+        se = result.block_std_errors.get(name)
+        rows.append(([f"<code>{_e(name)}</code>", unit, _num(v * s), _num(None if se is None else se * s),
+                      _e(result.block_unidentifiable.get(name, "estimated"))], ""))
+    return ('<section id="estimated"><h2>Estimated with the robot</h2><p>The unknowns of the data '
+            'themselves, fitted with the robot\'s parameters: the places a probe touched, the planes it '
+            'touched (two angles of a tangent update of the start normal and the offset), or an '
+            'artifact\'s placement (translation and rotation vector). Touch rows carry no measurement '
+            'frame: these are in the calibrated model\'s base frame.</p>'
+            f'{_table(["unknown", "unit", "value", "std. error", "status"], rows, "numbers")}</section>')
+
+
 def _dh_section(result):
     if result.robot.convention is Convention.CHAIN:
         return ""
@@ -428,37 +448,25 @@ table.files code{word-break:break-all}
 
 
 def _kinds_section(result, data):
-    """Each kind of measurement (residual block) the fit used, its errors before and after,
-    and the unknowns of the measurements themselves (the places a probe touched, the offsets
-    of markers) with their standard errors: shown where the data hold more than measured
-    points."""
+    """Each kind of measurement (residual block) the fit used and its errors before and after:
+    shown where the data hold more than one kind (the blocks' own unknowns are in
+    :func:`_estimated_section`)."""
     blocks = tuple(result.blocks) or (blocks_for(data) if data is not None else ())
-    if data is None or (len(blocks) <= 1 and not result.block_params):
+    if data is None or len(blocks) <= 1:
         return ""
     names = own_names(blocks)
     start = own_start(result.nominal, data, blocks)
     own = np.array([result.block_params.get(n, v) for n, v in zip(names, start)])
-    before = block_errors(result.nominal, data, blocks, start)
-    after = block_errors(result.robot, data, blocks, own)
     rows = []
-    for b, (_, eb), (_, ea) in zip(blocks, before, after):
+    for b, (_, eb), (_, ea) in zip(blocks, block_errors(result.nominal, data, blocks, start),
+                                   block_errors(result.robot, data, blocks, own)):
         scale, unit = (MM, "mm") if b.unit == "m" else (DEG, "deg")
         sb, sa = error_stats(eb), error_stats(ea)
         rows.append([_e(b.kind), str(sa["n"]), unit, _num(sb["rms"] * scale), _num(sa["rms"] * scale),
                      _num(sa["max"] * scale)])
-    html = _table(["kind of measurement", "rows", "unit", "before rms", "after rms", "after max"], rows,
-                  "numbers kinds")
-    if names:
-        angles = {n for b in blocks for n in b.angles}
-        prow = []
-        for n, v in zip(names, own):
-            scale, unit = (DEG, "deg") if n in angles else (MM, "mm")
-            se = result.block_std_errors.get(n)
-            held = result.block_unidentifiable.get(n)
-            prow.append([_e(n), _num(v * scale), unit, "held: " + _e(held) if held else _num(se * scale)])
-        html += ("<p>Unknowns of the measurements, fitted with the robot's parameters:</p>"
-                 + _table(["unknown", "value", "unit", "standard error"], prow, "numbers unknowns"))
-    return f'<section id="kinds"><h2>Kinds of measurement</h2>{html}</section>'
+    table = _table(["kind of measurement", "rows", "unit", "before rms", "after rms", "after max"], rows,
+                   "numbers kinds")
+    return f'<section id="kinds"><h2>Kinds of measurement</h2>{table}</section>'
 
 
 def render_report(result: CalibrationResult, *, holdout: Measurements | None = None, data: Measurements | None = None,
@@ -480,7 +488,8 @@ def render_report(result: CalibrationResult, *, holdout: Measurements | None = N
             f'parameters identified. Lengths in mm, angles in degrees.</p>',
             _verdict_section(result, cv), _warning_section(result, notes),
             _summary_section(result, errs, holdout, data, cv), _kinds_section(result, data),
-            _picture_section(pics, notes), _parameter_section(result), _dh_section(result),
+            _picture_section(pics, notes), _parameter_section(result), _estimated_section(result),
+            _dh_section(result),
             _residual_section(result, data, holdout), _identifiability_section(result),
             _outlier_section(result, data, errs), _provenance_section(result, data, holdout, provenance)]
     return ("<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">"
