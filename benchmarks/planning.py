@@ -29,7 +29,8 @@ import time
 import numpy as np
 
 import kinecal
-from kinecal.plan._plan import Constraints, feasible_configurations, plan_poses, predict_accuracy
+from kinecal.plan import Constraints, plan_poses, predict_accuracy
+from kinecal.plan._constraints import feasible_configurations
 from kinecal.model._transforms import matrix_from_rpy
 
 NOISE = 2.5e-5                    # m per axis
@@ -143,7 +144,7 @@ def sizes_table(sizes, *, seed=0, draws=50, candidates=10000, holdout=2000, crit
                 constrained=False, smr=None):
     """Predicted held-out errors (m) of planned and random sets of each size, and the floor:
     the rms that no set of that many poses of ``candidates`` fresh feasible configurations (and
-    the plan's) is predicted to go below (:func:`kinecal.plan._plan.design_bound`), on the same
+    the plan's) is predicted to go below (:func:`kinecal.plan._design.design_bound`), on the same
     held-out configurations as the random sets; the plan's efficiency for its criterion."""
     rng = np.random.default_rng(seed)
     nominal = nominal_robot()

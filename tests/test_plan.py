@@ -12,7 +12,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import kinecal
-from kinecal.plan import _plan as P
+from kinecal.formats import _joints as FJ
+from kinecal.plan import _constraints as PC, _design as PD, _plan as P, _predict as PP
 from kinecal.cli._cli import main
 from kinecal.model._transforms import rotvec_from_matrix
 
@@ -55,11 +56,11 @@ def test_scores_equal_brute_force(criterion, r):
         Ai = np.linalg.inv(Mx)
         return -np.trace(Ai if H is None else Ai @ H)
 
-    add = P._scores(A, U, criterion, H, +1)
+    add = PD._scores(A, U, criterion, H, +1)
     brute = [f(M + U[i].T @ U[i]) - f(M) for i in range(len(U))]
     np.testing.assert_allclose(add, brute, rtol=1e-8, atol=1e-10)
     M2 = M + np.einsum("kri,krj->ij", U[:3], U[:3])
-    rem = P._scores(np.linalg.inv(M2), U[:3], criterion, H, -1)
+    rem = PD._scores(np.linalg.inv(M2), U[:3], criterion, H, -1)
     brute = [f(M2 - U[i].T @ U[i]) - f(M2) for i in range(3)]
     np.testing.assert_allclose(rem, brute, rtol=1e-8, atol=1e-10)
 
@@ -68,9 +69,9 @@ def test_rank_update_is_the_inverse():
     rng = np.random.default_rng(2)
     U, M = _random_design(rng)
     A = np.linalg.inv(M)
-    np.testing.assert_allclose(P._rank_update(A, U[7], +1), np.linalg.inv(M + U[7].T @ U[7]), rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(PD._rank_update(A, U[7], +1), np.linalg.inv(M + U[7].T @ U[7]), rtol=1e-9, atol=1e-12)
     M2 = M + U[1].T @ U[1]
-    np.testing.assert_allclose(P._rank_update(np.linalg.inv(M2), U[1], -1), A, rtol=1e-8, atol=1e-11)
+    np.testing.assert_allclose(PD._rank_update(np.linalg.inv(M2), U[1], -1), A, rtol=1e-8, atol=1e-11)
 
 
 def test_exchanges_improve_on_greedy_and_random():
@@ -80,8 +81,8 @@ def test_exchanges_improve_on_greedy_and_random():
     def logdet(idx):
         return np.linalg.slogdet(np.einsum("kri,krj->ij", U[idx], U[idx]))[1]
 
-    greedy, _ = P.design_search(U, 8, max_sweeps=0)
-    best, ex = P.design_search(U, 8)
+    greedy, _ = PD.design_search(U, 8, max_sweeps=0)
+    best, ex = PD.design_search(U, 8)
     assert len(set(best.tolist())) == 8
     assert logdet(best) >= logdet(greedy) - 1e-9
     rand = [logdet(rng.choice(400, 8, replace=False)) for _ in range(200)]
@@ -90,7 +91,7 @@ def test_exchanges_improve_on_greedy_and_random():
 
 def test_observability_indices_of_known_singular_values():
     U = np.diag([4.0, 2.0, 1.0])
-    o = P.observability_indices(U, n_poses=4)
+    o = PD.observability_indices(U, n_poses=4)
     assert o["O1"] == pytest.approx(2.0 / 2.0)
     assert o["O2"] == pytest.approx(0.25)
     assert o["O3"] == pytest.approx(1.0)
@@ -100,12 +101,12 @@ def test_observability_indices_of_known_singular_values():
 
 def test_mean_norm_isotropic_and_monte_carlo():
     s = 3e-5
-    assert P.mean_norm(np.array([s ** 2 * np.eye(3)]))[0] == pytest.approx(s * 2 * math.sqrt(2 / math.pi), rel=1e-6)
+    assert PP.mean_norm(np.array([s ** 2 * np.eye(3)]))[0] == pytest.approx(s * 2 * math.sqrt(2 / math.pi), rel=1e-6)
     rng = np.random.default_rng(4)
     L = rng.normal(size=(3, 3))
     C = L @ L.T
     e = rng.multivariate_normal(np.zeros(3), C, size=400000)
-    assert P.mean_norm(C[None])[0] == pytest.approx(np.mean(np.linalg.norm(e, axis=1)), rel=5e-3)
+    assert PP.mean_norm(C[None])[0] == pytest.approx(np.mean(np.linalg.norm(e, axis=1)), rel=5e-3)
 
 
 # -- the bound ---------------------------------------------------------------------------------
@@ -117,7 +118,7 @@ def _poly_candidates(degree, k=41):
 def test_bound_finds_the_classic_optimal_designs():
     # quadratic regression on [-1, 1]: D-optimal weights 1/3 at -1, 0, 1 (Kiefer-Wolfowitz)
     x, U = _poly_candidates(2)
-    b = P.design_bound(U, 3, criterion="D", rtol=1e-6, max_iter=20000)
+    b = PD.design_bound(U, 3, criterion="D", rtol=1e-6, max_iter=20000)
     support = {round(float(v), 6): w for v, w in zip(x, b.weights) if w > 1e-3}
     assert set(support) == {-1.0, 0.0, 1.0}
     np.testing.assert_allclose(list(support.values()), 1.0, atol=1e-3)
@@ -126,7 +127,7 @@ def test_bound_finds_the_classic_optimal_designs():
     assert exact <= b.bound + 1e-9 and b.efficiency(exact, 3) > 0.999
     # straight line, A-optimal: half at each end
     x, U = _poly_candidates(1)
-    b = P.design_bound(U, 2, criterion="A", rtol=1e-6, max_iter=20000)
+    b = PD.design_bound(U, 2, criterion="A", rtol=1e-6, max_iter=20000)
     np.testing.assert_allclose(b.weights[[0, -1]], 1.0, atol=1e-3)
     assert b.weights[1:-1].sum() < 2e-3
 
@@ -138,18 +139,18 @@ def test_no_design_beats_the_bound(criterion, r):
     U = rng.normal(size=(300, r, 8)) * rng.uniform(0.2, 2.0, size=(300, 1, 1))
     H = np.cov(rng.normal(size=(8, 40))) if criterion == "I" else None
     keep = U[:2]
-    b = P.design_bound(U, 6, U_keep=keep, criterion=criterion, H=H, rtol=0.05)
+    b = PD.design_bound(U, 6, U_keep=keep, criterion=criterion, H=H, rtol=0.05)
     assert b.iterations >= 1 and abs(b.weights.sum() - 6) < 1e-9
     # the bound is certified at any iteration, so even a loose one must hold: the greedy and
     # exchange design and 200 random ones, each with the kept poses
-    chosen, _ = P.design_search(U, 6, U_keep=keep, criterion=criterion, H=H)
+    chosen, _ = PD.design_search(U, 6, U_keep=keep, criterion=criterion, H=H)
     designs = [chosen] + [rng.choice(300, 6, replace=False) for _ in range(200)]
     for idx in designs:
-        v = P._criterion_value(P._information(keep, U[idx], 8), criterion, H)
+        v = PD._criterion_value(PD._information(keep, U[idx], 8), criterion, H)
         assert (v <= b.bound + 1e-9) if criterion == "D" else (v >= b.bound - 1e-12)
         assert 0.0 < b.efficiency(v, 8) <= 1.0 + 1e-9
     # and the search's design is close to it
-    v = P._criterion_value(P._information(keep, U[chosen], 8), criterion, H)
+    v = PD._criterion_value(PD._information(keep, U[chosen], 8), criterion, H)
     assert b.efficiency(v, 8) > 0.5
 
 
@@ -176,9 +177,9 @@ def test_planned_beats_random_in_criterion_and_prediction(robot):
     res = P.plan_poses(robot, 20, rng=6, candidates=2000, n_holdout=400)
     rng = np.random.default_rng(6)
     Qh = kinecal.random_configurations(robot, 400, rng)
-    rand = [P.predict_accuracy(robot, kinecal.random_configurations(robot, 20, rng), holdout=Qh,
+    rand = [PP.predict_accuracy(robot, kinecal.random_configurations(robot, 20, rng), holdout=Qh,
                                sigma_p=res.sigma_p) for _ in range(10)]
-    planned = P.predict_accuracy(robot, res.q, holdout=Qh, sigma_p=res.sigma_p)
+    planned = PP.predict_accuracy(robot, res.q, holdout=Qh, sigma_p=res.sigma_p)
     assert planned.log_det > max(a.log_det for a in rand)
     assert planned.mean < 0.9 * np.mean([a.mean for a in rand])
     # the planner's own prediction (its own held-out draw) agrees with this one
@@ -190,8 +191,8 @@ def test_keep_extends_an_existing_set(robot):
     res = P.plan_poses(robot, 6, rng=7, candidates=1500, n_holdout=300, keep=keep)
     np.testing.assert_array_equal(res.kept, keep)
     assert res.q.shape == (6, 6) and res.all_q.shape == (16, 6)
-    alone = P.predict_accuracy(robot, keep, holdout=kinecal.random_configurations(robot, 300, 8))
-    both = P.predict_accuracy(robot, res.all_q, holdout=kinecal.random_configurations(robot, 300, 8))
+    alone = PP.predict_accuracy(robot, keep, holdout=kinecal.random_configurations(robot, 300, 8))
+    both = PP.predict_accuracy(robot, res.all_q, holdout=kinecal.random_configurations(robot, 300, 8))
     assert both.rms < alone.rms
 
 
@@ -216,7 +217,7 @@ def test_every_planned_pose_satisfies_every_constraint(robot):
     axis = np.array([1.0, 0.2, -0.1])
     axis /= np.linalg.norm(axis)
     box = np.array([0.8, 3.2, -1.0, 2.0, -1.5, 1.5])
-    cons = P.Constraints(limits=lim, box=box, tracker=tracker, tracker_axis=axis,
+    cons = PC.Constraints(limits=lim, box=box, tracker=tracker, tracker_axis=axis,
                          cone=math.radians(35), min_distance=1.0, max_distance=3.0,
                          max_incidence=math.radians(80), floor_z=0.05, floor_frames=True,
                          min_singular=0.05)
@@ -240,7 +241,7 @@ def test_every_planned_pose_satisfies_every_constraint(robot):
     # floor: the measured point and the elbow and wrist frames above z = 0.05 in the base frame
     Binv = np.linalg.inv(robot.frame("base"))
     F = Binv @ kinecal.joint_frames(robot, q)
-    assert P.moving_frames(kinecal.load_robot("ur10e")) == [2, 3, 4, 5]
+    assert PC.moving_frames(kinecal.load_robot("ur10e")) == [2, 3, 4, 5]
     assert np.all(F[:, 3:, 2, 3] >= 0.05 - 1e-9)
     # away from singularities: central-difference joint Jacobian
     sv = np.linalg.svd(_fd_joint_jacobian(robot, q), compute_uv=False)
@@ -253,9 +254,9 @@ def test_infeasible_constraints_name_the_constraint(robot):
     with pytest.raises(kinecal.InputError, match=r"floor 0%"):
         P.plan_poses(robot, 5, rng=1, candidates=50, floor_z=10.0)
     with pytest.raises(kinecal.InputError, match="needs the tracker's axis"):
-        P.Constraints(tracker=[0, 0, 0], cone=0.3)
+        PC.Constraints(tracker=[0, 0, 0], cone=0.3)
     with pytest.raises(kinecal.InputError, match="box"):
-        P.Constraints(box=[1, 0, 0, 1, 0, 1])
+        PC.Constraints(box=[1, 0, 0, 1, 0, 1])
     with pytest.raises(kinecal.InputError, match="equations"):
         P.plan_poses(robot, 3, rng=1, candidates=200)
     with pytest.raises(kinecal.InputError, match="criterion"):
@@ -274,8 +275,8 @@ def test_full_pose_planning_identifies_the_tool_orientation(robot):
 def test_other_criteria_plan_well(robot, criterion):
     res = P.plan_poses(robot, 15, rng=11, candidates=1000, n_holdout=300, criterion=criterion)
     Qh = kinecal.random_configurations(robot, 300, 12)
-    planned = P.predict_accuracy(robot, res.q, holdout=Qh).mean
-    rand = np.mean([P.predict_accuracy(robot, kinecal.random_configurations(robot, 15, s), holdout=Qh).mean
+    planned = PP.predict_accuracy(robot, res.q, holdout=Qh).mean
+    rand = np.mean([PP.predict_accuracy(robot, kinecal.random_configurations(robot, 15, s), holdout=Qh).mean
                     for s in range(5)])
     assert planned < 0.9 * rand
 
@@ -300,21 +301,21 @@ def test_benchmark_planned_versus_random_and_predicted_versus_observed():
 def test_joint_file_round_trip(tmp_path_factory, rows):
     robot = kinecal.load_robot("ur10e")
     path = tmp_path_factory.mktemp("j") / "q.csv"
-    P.write_joints(path, robot, np.array(rows))
-    np.testing.assert_array_equal(P.read_joints(path, robot), np.array(rows))
+    FJ.write_joints(path, robot, np.array(rows))
+    np.testing.assert_array_equal(FJ.read_joints(path, robot), np.array(rows))
 
 
 def test_read_joints_errors_and_units(tmp_path):
     robot = kinecal.load_robot("ur10e")
     f = tmp_path / "q.csv"
     f.write_text("q1,q2,q3,q4,q5,q6,x\n90,0,0,0,0,0,1\n")
-    np.testing.assert_allclose(P.read_joints(f, robot, joint_unit="deg")[0, 0], math.pi / 2)
+    np.testing.assert_allclose(FJ.read_joints(f, robot, joint_unit="deg")[0, 0], math.pi / 2)
     f.write_text("q1,q2,q3\n1,2,3\n")
     with pytest.raises(kinecal.InputError, match=r"q\.csv: line 1: the robot 'ur10e' has 6 joints .* joint columns q1, q2, q3$"):
-        P.read_joints(f, robot)
+        FJ.read_joints(f, robot)
     f.write_text("q1,q2,q3,q4,q5,q6\n1,2,3,4,5,abc\n")
     with pytest.raises(kinecal.InputError, match=r"line 2: column 'q6': 'abc' is not a number"):
-        P.read_joints(f, robot)
+        FJ.read_joints(f, robot)
 
 
 def test_cli_help(capsys):
@@ -388,12 +389,12 @@ def test_in_a_tracker_cell_planning_beats_random_by_the_issue_margin():
     robot = BENCH.nominal_robot()
     cons = BENCH.cell_constraints(True, math.radians(30.0))
     rng = np.random.default_rng(0)
-    Qh = P.feasible_configurations(robot, 400, rng, cons)[0]
+    Qh = PC.feasible_configurations(robot, 400, rng, cons)[0]
     plan = P.plan_poses(robot, 25, rng=0, candidates=3000, sigma_p=BENCH.NOISE, constraints=cons,
                         n_holdout=400)
     assert np.all(cons.feasible(robot, plan.q))
-    planned = P.predict_accuracy(robot, plan.q, holdout=Qh, sigma_p=BENCH.NOISE).mean
-    rand = [P.predict_accuracy(robot, P.feasible_configurations(robot, 25, rng, cons)[0], holdout=Qh,
+    planned = PP.predict_accuracy(robot, plan.q, holdout=Qh, sigma_p=BENCH.NOISE).mean
+    rand = [PP.predict_accuracy(robot, PC.feasible_configurations(robot, 25, rng, cons)[0], holdout=Qh,
                                sigma_p=BENCH.NOISE).mean for _ in range(30)]
     assert planned <= 0.8 * np.mean(rand) and planned <= 0.85 * np.median(rand)
     assert plan.efficiency > 0.9
@@ -404,7 +405,7 @@ def test_predicted_floor_bounds_random_and_planned_sets(robot):
     Qh = kinecal.random_configurations(robot, 300, rng)
     plan = P.plan_poses(robot, 15, rng=8, candidates=1500, n_holdout=300, criterion="I")
     for q in [plan.q] + [kinecal.random_configurations(robot, 15, rng) for _ in range(3)]:
-        acc = P.predict_accuracy(robot, q, holdout=Qh, candidates=1500, rng=9)
+        acc = PP.predict_accuracy(robot, q, holdout=Qh, candidates=1500, rng=9)
         assert acc.rms_floor <= acc.rms
         assert acc.rms_floor > 0.8 * plan.predicted_rms  # the same bound, other candidates
 
@@ -419,7 +420,7 @@ def test_simulate_measures_at_planned_poses(tmp_path, capsys):
     assert "wrote 10 simulated measurements" in capsys.readouterr().out
     robot = kinecal.load_robot("ur10e")
     meas = kinecal.read_measurements(data, robot)
-    np.testing.assert_allclose(meas.q, P.read_joints(plan, robot), rtol=0, atol=1e-15)
+    np.testing.assert_allclose(meas.q, FJ.read_joints(plan, robot), rtol=0, atol=1e-15)
     np.testing.assert_allclose(meas.position, kinecal.forward_kinematics(robot, meas.q)[:, :3, 3], atol=1e-12)
     meta = json.loads((tmp_path / "data.csv.json").read_text())
     assert meta["poses"] == 10 and meta["joints"] == str(plan)
@@ -435,16 +436,16 @@ def test_predict_floor_counts_the_candidates_it_had(robot, capsys, tmp_path):
     # constraints that no random configuration meets: the floor is over the file's own poses,
     # and the message says so instead of claiming the candidates asked for
     q = kinecal.random_configurations(robot, 12, np.random.default_rng(4))
-    none = P.Constraints(box=(5.0, 6.0, 5.0, 6.0, 5.0, 6.0))
-    acc = P.predict_accuracy(robot, q, holdout=q, candidates=300, rng=1, constraints=none)
+    none = PC.Constraints(box=(5.0, 6.0, 5.0, 6.0, 5.0, 6.0))
+    acc = PP.predict_accuracy(robot, q, holdout=q, candidates=300, rng=1, constraints=none)
     assert acc.n_candidates == 0 and 0 < acc.rms_floor <= acc.rms
-    some = P.predict_accuracy(robot, q, n_holdout=100, candidates=300, rng=1)
+    some = PP.predict_accuracy(robot, q, n_holdout=100, candidates=300, rng=1)
     assert some.n_candidates == 300 and some.rms_floor <= some.rms
     for bad in (-1, 2.5):
         with pytest.raises(kinecal.InputError, match="candidates"):
-            P.predict_accuracy(robot, q, n_holdout=100, candidates=bad, rng=1)
+            PP.predict_accuracy(robot, q, n_holdout=100, candidates=bad, rng=1)
     f = tmp_path / "q.csv"
-    P.write_joints(f, robot, q)
+    FJ.write_joints(f, robot, q)
     assert main(["plan", "--robot", "ur10e", "--predict", str(f), "--holdout", "100",
                  "--candidates", "-5", "--seed", "1"]) == 2
     assert "candidates" in capsys.readouterr().err
@@ -477,4 +478,4 @@ def test_simulate_and_predict_warn_on_a_joint_file_in_degrees(tmp_path, capsys):
     meta = json.loads((tmp_path / "data.csv.json").read_text())
     assert len(meta["outliers"]) == 2 and meta["poses"] == 8
     with pytest.warns(kinecal.formats._validate.KinecalWarning, match="degrees read as radians"):
-        P.read_joints(deg, robot)
+        FJ.read_joints(deg, robot)

@@ -7,7 +7,7 @@ import numpy as np
 import kinecal
 from kinecal.cli._cli import main
 from kinecal.cli._cmd_core import progress
-from kinecal.plan._plan import plan_poses
+from kinecal.plan import plan_poses
 from kinecal._progress import listening, report, span
 
 

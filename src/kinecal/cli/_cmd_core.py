@@ -548,7 +548,7 @@ def cmd_simulate(args):
     from ..model._axes import in_space, measurements_in_space, model_joints, resolve_joint_space
     space = resolve_joint_space(robot, args.joint_space)
     if args.joints:
-        from ..plan._plan import read_joints  # warns on joints outside the limits, degrees as radians
+        from ..formats._joints import read_joints  # warns on joints outside the limits, degrees as radians
         q = model_joints(robot, read_joints(args.joints, in_space(robot, space), joint_unit=args.joint_unit), space)
     else:
         q = random_configurations(robot, args.poses, rng)

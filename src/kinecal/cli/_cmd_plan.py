@@ -52,7 +52,7 @@ def parse_limits(text, robot, joint_unit="rad"):
 
 
 def constraints_from_args(args, robot):
-    from ..plan._plan import Constraints
+    from ..plan._constraints import Constraints
     deg = math.radians
     return Constraints(
         limits=parse_limits(args.limits, robot, args.joint_unit) if args.limits else None,
@@ -83,7 +83,9 @@ def cmd_plan(args):
     from ..calibration._errormodels import candidate_parameters
     from ..model._axes import file_joints, in_space, model_joints, resolve_joint_space
     from ..formats._io import commit_outputs
-    from ..plan._plan import plan_poses, predict_accuracy, read_joints, resolve_seed, write_joints
+    from ..formats._joints import read_joints, write_joints
+    from ..plan._plan import plan_poses, resolve_seed
+    from ..plan._predict import predict_accuracy
     robot = load_robot_arg(args)
     space = resolve_joint_space(robot, args.joint_space)
 

@@ -12,7 +12,7 @@ def cmd_program(args):
     from ..model._axes import JointSpace, axis_map, file_joints, in_space, model_joints, resolve_joint_space
     from ..formats._io import write_atomic
     from ..model._model import JointType
-    from ..plan._plan import read_joints
+    from ..formats._joints import read_joints
     from ..formats._program import check_program_name, check_settle, program_text
     check_output(args.out, (args.poses, args.robot))
     name = check_program_name(Path(args.out).stem, args.format)

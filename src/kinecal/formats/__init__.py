@@ -10,4 +10,5 @@ __getattr__, __dir__, __all__ = lazy_exports(__name__, {
     '._ur': ('hayati_from_dh', 'ur_robot'),
     '._export': ('export_text',),
     '._points': ('Points', 'read_points'),
+    '._joints': ('read_joints', 'write_joints'),
 })

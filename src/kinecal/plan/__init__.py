@@ -3,5 +3,8 @@
 from .._lazy import lazy_exports
 
 __getattr__, __dir__, __all__ = lazy_exports(__name__, {
-    '._plan': ('Accuracy', 'Constraints', 'PlanResult', 'plan_poses', 'predict_accuracy', 'read_joints', 'write_joints'),
+    '._constraints': ('Constraints',),
+    '._predict': ('Accuracy', 'predict_accuracy'),
+    '._plan': ('PlanResult', 'plan_poses'),
+    '..formats._joints': ('read_joints', 'write_joints'),  # joint files are a format; kept here too
 })

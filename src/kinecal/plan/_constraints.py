@@ -1,0 +1,221 @@
+"""Pose constraints: what a planned configuration must satisfy, and drawing ones that do."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .._errors import InputError
+from ..model._kinematics import (forward_kinematics, identification_jacobian, joint_columns,
+                                 joint_frames, random_configurations)
+
+_TOL = 1e-9
+
+
+@dataclass(frozen=True)
+class Constraints:
+    """What a planned configuration must satisfy (SI units).
+
+    Attributes
+    ----------
+    limits : array, shape (n, 2), or None for the robot's joint limits
+    box : array, shape (6,), ``xmin, xmax, ymin, ymax, zmin, zmax`` of the measured point in
+        the measurement frame, or None
+    tracker : array, shape (3,), the tracker's position in the measurement frame, or None
+    tracker_axis : array, shape (3,), the direction the tracker looks along
+    cone : float, maximum angle (rad) between ``tracker_axis`` and the line of sight from the
+        tracker to the measured point
+    min_distance, max_distance : float, range of the tracker-to-point distance (m)
+    max_incidence : float, maximum angle (rad) between the tool's z axis and the direction
+        from the point back to the tracker (a reflector's acceptance angle)
+    floor_z : float, minimum height of the measured point in the robot's base frame (the
+        frame joint 1 moves in, z up from the mounting)
+    floor_frames : bool, also the origin of every joint frame that the joints move (after
+        each joint's motion, :func:`moving_frames`) above ``floor_z``
+    min_singular : float, minimum smallest singular value of the geometric joint Jacobian
+        of the measured frame, rows ``[J_v / singular_length; J_w]``
+    min_manipulability : float, minimum ``sqrt(det(J J^T))`` of that same matrix
+    singular_length : float, metres that make the translation rows unit-free (default 1)
+    """
+
+    limits: np.ndarray = None
+    box: np.ndarray = None
+    tracker: np.ndarray = None
+    tracker_axis: np.ndarray = None
+    cone: float = None
+    min_distance: float = None
+    max_distance: float = None
+    max_incidence: float = None
+    floor_z: float = None
+    floor_frames: bool = False
+    min_singular: float = None
+    min_manipulability: float = None
+    singular_length: float = 1.0
+
+    def __post_init__(self):
+        def vec(name, n):
+            v = getattr(self, name)
+            if v is None:
+                return
+            a = np.asarray(v, dtype=float).reshape(-1)
+            if a.shape != (n,) or not np.all(np.isfinite(a)):
+                raise InputError(f"{name}: expected {n} finite numbers, got {v!r}")
+            object.__setattr__(self, name, a)
+
+        vec("box", 6)
+        vec("tracker", 3)
+        vec("tracker_axis", 3)
+        if self.box is not None and np.any(self.box[0::2] > self.box[1::2]):
+            raise InputError(f"box: each minimum must be at most its maximum, got {self.box.tolist()}")
+        if self.limits is not None:
+            lim = np.asarray(self.limits, dtype=float)
+            if lim.ndim != 2 or lim.shape[1] != 2 or np.any(np.isnan(lim)) or np.any(lim[:, 0] > lim[:, 1]):
+                raise InputError(f"limits: expected rows [lower, upper] with lower <= upper, got {lim.tolist()}")
+            object.__setattr__(self, "limits", lim)
+        if self.tracker_axis is not None:
+            nrm = np.linalg.norm(self.tracker_axis)
+            if nrm == 0:
+                raise InputError("tracker axis: must not be zero")
+            object.__setattr__(self, "tracker_axis", self.tracker_axis / nrm)
+        needs_tracker = {"cone": self.cone, "min_distance": self.min_distance,
+                         "max_distance": self.max_distance, "max_incidence": self.max_incidence}
+        for k, v in needs_tracker.items():
+            if v is not None and self.tracker is None:
+                raise InputError(f"{k}: needs the tracker's position")
+        if self.cone is not None and self.tracker_axis is None:
+            raise InputError("cone: needs the tracker's axis")
+        for k in ("cone", "max_incidence"):
+            v = getattr(self, k)
+            if v is not None and not 0 < v <= math.pi:
+                raise InputError(f"{k}: the angle must be in (0, 180] degrees, got {math.degrees(v):g}")
+        for k in ("min_distance", "max_distance", "min_singular", "min_manipulability"):
+            v = getattr(self, k)
+            if v is not None and not (math.isfinite(v) and v >= 0):
+                raise InputError(f"{k}: must be a non-negative number, got {v!r}")
+        if not (self.singular_length > 0 and math.isfinite(self.singular_length)):
+            raise InputError(f"singular_length: must be positive, got {self.singular_length!r}")
+        if self.floor_z is not None and not math.isfinite(self.floor_z):
+            raise InputError(f"floor_z: must be finite, got {self.floor_z!r}")
+
+    def joint_limits(self, robot) -> np.ndarray:
+        """The limits in force, shape (n, 2)."""
+        lim = robot.limits if self.limits is None else self.limits
+        if lim.shape != (robot.n_joints, 2):
+            raise InputError(f"limits: robot {robot.name!r} has {robot.n_joints} joints, "
+                             f"the limits give {lim.shape[0]}")
+        return lim
+
+    @property
+    def needs_jacobian(self) -> bool:
+        return self.min_singular is not None or self.min_manipulability is not None
+
+    def masks(self, robot, q, T=None, J=None) -> dict:
+        """Which configurations satisfy each constraint.
+
+        Parameters
+        ----------
+        q : array, shape (M, n)
+        T : array, shape (M, 4, 4), optional, the measured poses at ``q``
+        J : array, shape (M, 6, E), optional, the identification Jacobian with orientation
+
+        Returns
+        -------
+        dict constraint name -> bool array, shape (M,)
+        """
+        q = np.asarray(q, dtype=float)
+        lim = self.joint_limits(robot)
+        out = {"limits": np.all((q >= lim[:, 0] - _TOL) & (q <= lim[:, 1] + _TOL), axis=1)}
+        if T is None or (J is None and self.needs_jacobian):
+            T, J = identification_jacobian(robot, q, orientation=True) if self.needs_jacobian \
+                else (_fk(robot, q), None)
+        p = T[:, :3, 3]
+        if self.box is not None:
+            b = self.box
+            out["box"] = np.all((p >= b[0::2] - _TOL) & (p <= b[1::2] + _TOL), axis=1)
+        if self.tracker is not None:
+            sight = p - self.tracker
+            dist = np.linalg.norm(sight, axis=1)
+            if self.cone is not None:
+                cosang = (sight @ self.tracker_axis) / np.maximum(dist, 1e-300)
+                out["cone"] = cosang >= math.cos(self.cone) - _TOL
+            if self.min_distance is not None or self.max_distance is not None:
+                lo = self.min_distance or 0.0
+                hi = np.inf if self.max_distance is None else self.max_distance
+                out["distance"] = (dist >= lo - _TOL) & (dist <= hi + _TOL)
+            if self.max_incidence is not None:
+                cosang = -np.einsum("mi,mi->m", T[:, :3, 2], sight) / np.maximum(dist, 1e-300)
+                out["incidence"] = cosang >= math.cos(self.max_incidence) - _TOL
+        if self.floor_z is not None:
+            out["floor"] = np.all(base_heights(robot, q, T, self.floor_frames) >= self.floor_z - _TOL, axis=1)
+        if self.needs_jacobian:
+            Jg = joint_columns(robot, J, self.singular_length)
+            sv = np.linalg.svd(Jg, compute_uv=False)
+            ok = np.ones(len(q), dtype=bool)
+            if self.min_singular is not None:
+                ok &= sv[:, -1] >= self.min_singular
+            if self.min_manipulability is not None:
+                ok &= np.prod(sv, axis=1) >= self.min_manipulability
+            out["singularity"] = ok
+        return out
+
+    def feasible(self, robot, q, T=None, J=None) -> np.ndarray:
+        """Shape (M,): the configurations that satisfy every constraint."""
+        m = self.masks(robot, q, T, J)
+        return np.logical_and.reduce(list(m.values()))
+
+
+def _fk(robot, q):
+    return forward_kinematics(robot, q)
+
+
+def base_heights(robot, q, T=None, frames=False):
+    """Height (z) in the robot's base frame of the measured point (and of the joint frames).
+
+    Returns
+    -------
+    z : array, shape (M, 1), or (M, k + 1) with ``frames``: the origins of the k joint frames
+        that the joints move (:func:`moving_frames`), then the measured point
+    """
+    B = robot.frame("base")
+    if frames:
+        F = joint_frames(robot, q)[:, 1:]  # after each joint, then the measured frame
+        pts = F[:, moving_frames(robot) + [robot.n_joints]][:, :, :3, 3]
+    else:
+        pts = (_fk(robot, q) if T is None else T)[:, None, :3, 3]
+    return (pts - B[:3, 3]) @ B[:3, 2]
+
+
+def moving_frames(robot) -> list:
+    """Indices (0-based, into the frames after each joint) of the joint frames whose origin
+    the joints move; a frame on the first joint's axis (DH's frame after joint 1) is not."""
+    i = np.arange(robot.n_joints)
+    probe = np.vstack([np.zeros(robot.n_joints), 0.9 + 0.2 * i, -0.7 + 0.3 * (-1.0) ** i, 0.4 * (-1.0) ** i])
+    F = joint_frames(robot, probe)[:, 1:-1, :3, 3]  # (4, n, 3)
+    return [s for s in range(robot.n_joints) if np.ptp(F[:, s], axis=0).max() > 1e-12]
+
+
+def feasible_configurations(robot, n, rng, constraints, *, max_draws=None, batch=None):
+    """``n`` random configurations within the limits that satisfy ``constraints``.
+
+    Draws uniform configurations in batches and keeps the feasible ones, up to
+    ``max_draws`` (default ``50 n``) draws.
+
+    Returns
+    -------
+    q : array, shape (k, n_joints), k <= n (fewer only where the draws ran out)
+    drawn : int, how many configurations were drawn
+    """
+    lim = constraints.joint_limits(robot)
+    max_draws = max_draws or 50 * n
+    batch = batch or max(n, 1000)
+    kept, have, drawn = [], 0, 0
+    while have < n and drawn < max_draws:
+        q = random_configurations(robot, batch, rng, limits=lim)
+        drawn += batch
+        ok = constraints.feasible(robot, q)
+        kept.append(q[ok])
+        have += int(ok.sum())
+    q = np.concatenate(kept)[:n] if kept else np.zeros((0, robot.n_joints))
+    return q, drawn
