@@ -29,7 +29,7 @@ import time
 import numpy as np
 
 import kinecal
-from kinecal.plan import Constraints, plan_poses, predict_accuracy
+from kinecal.plan import Constraints, Noise, Search, plan_poses, predict_accuracy
 from kinecal.plan._constraints import feasible_configurations
 from kinecal.model._transforms import matrix_from_rpy
 
@@ -107,15 +107,16 @@ def run_seed(seed, *, reps=10, poses=25, candidates=10000, holdout=2000, criteri
 
     Qh = draw(holdout)
     t0 = time.perf_counter()
-    plan = plan_poses(nominal, poses, rng=seed, candidates=candidates, sigma_p=NOISE,
-                      criterion=criterion, constraints=cons)
+    plan = plan_poses(nominal, poses, rng=seed, criterion=criterion, constraints=cons,
+                      noise=Noise(sigma_p=NOISE), search=Search(candidates=candidates))
     plan_s = time.perf_counter() - t0
-    pred = {"planned": [predict_accuracy(nominal, plan.q, holdout=Qh, sigma_p=NOISE).mean] * reps,
+    pred = {"planned": [predict_accuracy(nominal, plan.q, holdout=Qh,
+                                         noise=Noise(sigma_p=NOISE)).mean] * reps,
             "random": []}
     obs = {"planned": [], "random": []}
     for _ in range(reps):
         Qr = draw(poses)
-        pred["random"].append(predict_accuracy(nominal, Qr, holdout=Qh, sigma_p=NOISE).mean)
+        pred["random"].append(predict_accuracy(nominal, Qr, holdout=Qh, noise=Noise(sigma_p=NOISE)).mean)
         for name, q in (("planned", plan.q), ("random", Qr)):
             data = kinecal.simulate_measurements(true, q, rng, noise=NOISE)
             res = kinecal.calibrate(nominal, data, method=method)
@@ -152,12 +153,12 @@ def sizes_table(sizes, *, seed=0, draws=50, candidates=10000, holdout=2000, crit
     Qh = feasible_configurations(nominal, holdout, rng, cons)[0]
     rows = []
     for n in sizes:
-        plan = plan_poses(nominal, n, rng=seed, candidates=candidates, sigma_p=NOISE,
-                          criterion=criterion, constraints=cons)
-        planned = predict_accuracy(nominal, plan.q, holdout=Qh, sigma_p=NOISE, constraints=cons,
-                                   candidates=candidates, rng=seed + 1)
-        rand = [predict_accuracy(nominal, feasible_configurations(nominal, n, rng, cons)[0],
-                                 holdout=Qh, sigma_p=NOISE) for _ in range(draws)]
+        plan = plan_poses(nominal, n, rng=seed, criterion=criterion, constraints=cons,
+                          noise=Noise(sigma_p=NOISE), search=Search(candidates=candidates))
+        planned = predict_accuracy(nominal, plan.q, holdout=Qh, constraints=cons,
+                                   candidates=candidates, rng=seed + 1, noise=Noise(sigma_p=NOISE))
+        rand = [predict_accuracy(nominal, feasible_configurations(nominal, n, rng, cons)[0], holdout=Qh,
+                                 noise=Noise(sigma_p=NOISE)) for _ in range(draws)]
         rows.append({"poses": n, "planned_pred_mm": planned.mean * 1e3,
                      "random_pred_mm": float(np.mean([a.mean for a in rand])) * 1e3,
                      "random_pred_median_mm": float(np.median([a.mean for a in rand])) * 1e3,

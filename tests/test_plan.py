@@ -156,8 +156,8 @@ def test_no_design_beats_the_bound(criterion, r):
 
 # -- the planner ------------------------------------------------------------------------------
 def test_plan_is_seeded_and_identifies_the_full_model(robot):
-    a = P.plan_poses(robot, 12, rng=5, candidates=1500, n_holdout=300)
-    b = P.plan_poses(robot, 12, rng=a.seed, candidates=1500, n_holdout=300)
+    a = P.plan_poses(robot, 12, rng=5, search=P.Search(candidates=1500, n_holdout=300))
+    b = P.plan_poses(robot, 12, rng=a.seed, search=P.Search(candidates=1500, n_holdout=300))
     np.testing.assert_array_equal(a.q, b.q)
     assert a.q.shape == (12, 6)
     # position data: the tool's orientation has no effect, the rest of the model is identified
@@ -166,7 +166,7 @@ def test_plan_is_seeded_and_identifies_the_full_model(robot):
     assert set(a.observability) == {"O1", "O2", "O3", "O4", "O5"}
     data = kinecal.simulate_measurements(robot, a.q, 0, noise=BENCH.NOISE)
     assert kinecal.identifiability(robot, data).rank == len(a.identified)
-    c = P.plan_poses(robot, 12, rng=None, candidates=1500, n_holdout=300, bound=False)
+    c = P.plan_poses(robot, 12, rng=None, search=P.Search(candidates=1500, n_holdout=300, bound=False))
     assert isinstance(c.seed, int) and c.seed >= 0
     assert c.efficiency is None and c.rms_floor is None
     # the bound: no 12 candidates could do better, and the plan is close to it
@@ -174,12 +174,12 @@ def test_plan_is_seeded_and_identifies_the_full_model(robot):
 
 
 def test_planned_beats_random_in_criterion_and_prediction(robot):
-    res = P.plan_poses(robot, 20, rng=6, candidates=2000, n_holdout=400)
+    res = P.plan_poses(robot, 20, rng=6, search=P.Search(candidates=2000, n_holdout=400))
     rng = np.random.default_rng(6)
     Qh = kinecal.random_configurations(robot, 400, rng)
     rand = [PP.predict_accuracy(robot, kinecal.random_configurations(robot, 20, rng), holdout=Qh,
-                               sigma_p=res.sigma_p) for _ in range(10)]
-    planned = PP.predict_accuracy(robot, res.q, holdout=Qh, sigma_p=res.sigma_p)
+                                noise=PP.Noise(sigma_p=res.sigma_p)) for _ in range(10)]
+    planned = PP.predict_accuracy(robot, res.q, holdout=Qh, noise=PP.Noise(sigma_p=res.sigma_p))
     assert planned.log_det > max(a.log_det for a in rand)
     assert planned.mean < 0.9 * np.mean([a.mean for a in rand])
     # the planner's own prediction (its own held-out draw) agrees with this one
@@ -188,7 +188,7 @@ def test_planned_beats_random_in_criterion_and_prediction(robot):
 
 def test_keep_extends_an_existing_set(robot):
     keep = kinecal.random_configurations(robot, 10, 7)
-    res = P.plan_poses(robot, 6, rng=7, candidates=1500, n_holdout=300, keep=keep)
+    res = P.plan_poses(robot, 6, rng=7, keep=keep, search=P.Search(candidates=1500, n_holdout=300))
     np.testing.assert_array_equal(res.kept, keep)
     assert res.q.shape == (6, 6) and res.all_q.shape == (16, 6)
     alone = PP.predict_accuracy(robot, keep, holdout=kinecal.random_configurations(robot, 300, 8))
@@ -222,7 +222,8 @@ def test_every_planned_pose_satisfies_every_constraint(robot):
                          max_incidence=math.radians(80), floor_z=0.05, floor_frames=True,
                          min_singular=0.05)
     keep = kinecal.random_configurations(robot, 4, 9)
-    res = P.plan_poses(robot, 14, rng=9, candidates=1500, n_holdout=300, constraints=cons, keep=keep)
+    res = P.plan_poses(robot, 14, rng=9, constraints=cons, keep=keep,
+                       search=P.Search(candidates=1500, n_holdout=300))
     q = res.q
     assert q.shape == (14, 6)
     # joint limits
@@ -252,28 +253,31 @@ def test_every_planned_pose_satisfies_every_constraint(robot):
 
 def test_infeasible_constraints_name_the_constraint(robot):
     with pytest.raises(kinecal.InputError, match=r"floor 0%"):
-        P.plan_poses(robot, 5, rng=1, candidates=50, floor_z=10.0)
+        P.plan_poses(robot, 5, rng=1, constraints=PC.Constraints(floor_z=10.0),
+                     search=P.Search(candidates=50))
     with pytest.raises(kinecal.InputError, match="needs the tracker's axis"):
         PC.Constraints(tracker=[0, 0, 0], cone=0.3)
     with pytest.raises(kinecal.InputError, match="box"):
         PC.Constraints(box=[1, 0, 0, 1, 0, 1])
     with pytest.raises(kinecal.InputError, match="equations"):
-        P.plan_poses(robot, 3, rng=1, candidates=200)
+        P.plan_poses(robot, 3, rng=1, search=P.Search(candidates=200))
     with pytest.raises(kinecal.InputError, match="criterion"):
         P.plan_poses(robot, 10, rng=1, criterion="E")
 
 
 def test_full_pose_planning_identifies_the_tool_orientation(robot):
-    res = P.plan_poses(robot, 8, rng=13, candidates=800, n_holdout=200, orientation=True)
+    res = P.plan_poses(robot, 8, rng=13, noise=PP.Noise(orientation=True),
+                       search=P.Search(candidates=800, n_holdout=200))
     assert {"tool.yaw", "tool.pitch", "tool.roll"} <= set(res.identified)
-    pos = P.plan_poses(robot, 12, rng=13, candidates=800, n_holdout=200)
+    pos = P.plan_poses(robot, 12, rng=13, search=P.Search(candidates=800, n_holdout=200))
     assert len(res.identified) > len(pos.identified)
     assert np.isfinite(res.predicted_mean) and res.predicted_mean > 0
 
 
 @pytest.mark.parametrize("criterion", ["A", "I"])
 def test_other_criteria_plan_well(robot, criterion):
-    res = P.plan_poses(robot, 15, rng=11, candidates=1000, n_holdout=300, criterion=criterion)
+    res = P.plan_poses(robot, 15, rng=11, criterion=criterion,
+                       search=P.Search(candidates=1000, n_holdout=300))
     Qh = kinecal.random_configurations(robot, 300, 12)
     planned = PP.predict_accuracy(robot, res.q, holdout=Qh).mean
     rand = np.mean([PP.predict_accuracy(robot, kinecal.random_configurations(robot, 15, s), holdout=Qh).mean
@@ -390,12 +394,12 @@ def test_in_a_tracker_cell_planning_beats_random_by_the_issue_margin():
     cons = BENCH.cell_constraints(True, math.radians(30.0))
     rng = np.random.default_rng(0)
     Qh = PC.feasible_configurations(robot, 400, rng, cons)[0]
-    plan = P.plan_poses(robot, 25, rng=0, candidates=3000, sigma_p=BENCH.NOISE, constraints=cons,
-                        n_holdout=400)
+    plan = P.plan_poses(robot, 25, rng=0, constraints=cons, noise=PP.Noise(sigma_p=BENCH.NOISE),
+                        search=P.Search(candidates=3000, n_holdout=400))
     assert np.all(cons.feasible(robot, plan.q))
-    planned = PP.predict_accuracy(robot, plan.q, holdout=Qh, sigma_p=BENCH.NOISE).mean
+    planned = PP.predict_accuracy(robot, plan.q, holdout=Qh, noise=PP.Noise(sigma_p=BENCH.NOISE)).mean
     rand = [PP.predict_accuracy(robot, PC.feasible_configurations(robot, 25, rng, cons)[0], holdout=Qh,
-                               sigma_p=BENCH.NOISE).mean for _ in range(30)]
+                                noise=PP.Noise(sigma_p=BENCH.NOISE)).mean for _ in range(30)]
     assert planned <= 0.8 * np.mean(rand) and planned <= 0.85 * np.median(rand)
     assert plan.efficiency > 0.9
 
@@ -403,7 +407,7 @@ def test_in_a_tracker_cell_planning_beats_random_by_the_issue_margin():
 def test_predicted_floor_bounds_random_and_planned_sets(robot):
     rng = np.random.default_rng(8)
     Qh = kinecal.random_configurations(robot, 300, rng)
-    plan = P.plan_poses(robot, 15, rng=8, candidates=1500, n_holdout=300, criterion="I")
+    plan = P.plan_poses(robot, 15, rng=8, criterion="I", search=P.Search(candidates=1500, n_holdout=300))
     for q in [plan.q] + [kinecal.random_configurations(robot, 15, rng) for _ in range(3)]:
         acc = PP.predict_accuracy(robot, q, holdout=Qh, candidates=1500, rng=9)
         assert acc.rms_floor <= acc.rms

@@ -7,7 +7,7 @@ import numpy as np
 import kinecal
 from kinecal.cli._cli import main
 from kinecal.cli._cmd_core import progress
-from kinecal.plan import plan_poses
+from kinecal.plan import Search, plan_poses
 from kinecal._progress import listening, report, span
 
 
@@ -19,7 +19,7 @@ class _Tty(io.StringIO):
 def test_plan_reports_its_way_from_zero_to_one():
     heard = []
     with listening(lambda f, stage: heard.append((f, stage))):
-        plan_poses(kinecal.load_robot("ur5e"), 12, rng=1, candidates=80, n_holdout=100)
+        plan_poses(kinecal.load_robot("ur5e"), 12, rng=1, search=Search(candidates=80, n_holdout=100))
     f = np.array([h[0] for h in heard])
     assert len(f) > 10 and f[0] == 0.0 and f[-1] == 1.0 and np.all((0 <= f) & (f <= 1))
     assert np.all(np.diff(f) >= -1e-12), "progress never goes back"
@@ -47,7 +47,7 @@ def test_the_line_gives_the_step_the_percentage_and_the_time_left():
 def test_progress_is_drawn_on_a_terminal_and_erased():
     tty = _Tty()
     with progress("planning", stream=tty, delay=0.0, interval=0.005):
-        plan_poses(kinecal.load_robot("ur5e"), 12, rng=1, candidates=80, n_holdout=100)
+        plan_poses(kinecal.load_robot("ur5e"), 12, rng=1, search=Search(candidates=80, n_holdout=100))
     text = tty.getvalue()
     assert "planning" in text and "%" in text and text.endswith("\r")
 

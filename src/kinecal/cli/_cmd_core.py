@@ -673,7 +673,7 @@ def cmd_demo(args):
     return 0
 
 
-def register(sub):
+def _register_demo(sub):
     p = sub.add_parser("demo", help="the seed's simulation end to end (reference and actual UR5 DH)",
                        description="Simulate the seed's experiment: random poses of the 'actual' UR5, "
                                    "measured flange positions with laser-tracker noise, identification "
@@ -694,6 +694,8 @@ def register(sub):
                         "measures the flange in the robot base, so by default they are held")
     p.set_defaults(func=cmd_demo)
 
+
+def _register_calibrate(sub):
     p = sub.add_parser("calibrate", help="identify a robot's parameters from measurements",
                        description="Identify the parameters of ROBOT from the measurements in DATA "
                                    "and write the calibrated robot to OUT.")
@@ -732,6 +734,8 @@ def register(sub):
     add_columns_arg(p)
     p.set_defaults(func=cmd_calibrate)
 
+
+def _register_evaluate(sub):
     p = sub.add_parser("evaluate", help="errors of a model against measurements")
     p.add_argument("robot_file", metavar="ROBOT", help=ROBOT_HELP)
     p.add_argument("data", metavar="DATA", help="measurement CSV")
@@ -743,6 +747,8 @@ def register(sub):
     add_columns_arg(p)
     p.set_defaults(func=cmd_evaluate)
 
+
+def _register_simulate(sub):
     p = sub.add_parser("simulate", help="write simulated measurements of a robot",
                        description="Random poses within the joint limits of ROBOT (or the poses "
                                    "of --joints POSES.csv), measured on an "
@@ -779,11 +785,25 @@ def register(sub):
     p.add_argument("--save-actual", metavar="FILE", help="also write the measured robot as a robot file (a URDF where FILE ends in .urdf)")
     p.set_defaults(func=cmd_simulate)
 
+
+def _register_robots(sub):
     p = sub.add_parser("robots", help="list the built-in robots")
     p.set_defaults(func=cmd_robots)
 
+
+def _register_show(sub):
     p = sub.add_parser("show", help="print a robot's parameters (mm, deg)")
     p.add_argument("robot_file", metavar="ROBOT", help=ROBOT_HELP)
     add_urdf_args(p)
     p.add_argument("--yaml", action="store_true", help="print the robot file (SI units) instead")
     p.set_defaults(func=cmd_show)
+
+
+def register(sub):
+    """Add the core commands, in the order `kinecal --help` lists them."""
+    _register_demo(sub)
+    _register_calibrate(sub)
+    _register_evaluate(sub)
+    _register_simulate(sub)
+    _register_robots(sub)
+    _register_show(sub)

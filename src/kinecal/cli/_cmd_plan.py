@@ -84,8 +84,8 @@ def cmd_plan(args):
     from ..model._axes import file_joints, in_space, model_joints, resolve_joint_space
     from ..formats._io import commit_outputs
     from ..formats._joints import read_joints, write_joints
-    from ..plan._plan import plan_poses, resolve_seed
-    from ..plan._predict import predict_accuracy
+    from ..plan._plan import Search, plan_poses, resolve_seed
+    from ..plan._predict import Noise, predict_accuracy
     robot = load_robot_arg(args)
     space = resolve_joint_space(robot, args.joint_space)
 
@@ -93,6 +93,7 @@ def cmd_plan(args):
         return model_joints(robot, read_joints(path, in_space(robot, space), joint_unit=args.joint_unit), space)
     constraints = constraints_from_args(args, robot)
     sigma_p, sigma_r = _noise(args)
+    noise = Noise(sigma_p=sigma_p, sigma_r=sigma_r, orientation=args.orientation)
     fix = [s for s in (args.fix or "").split(",") if s.strip()]
     free = candidate_parameters(robot, args.model)
     if args.predict:
@@ -102,8 +103,7 @@ def cmd_plan(args):
         seed = resolve_seed(args.seed)
         with progress(f"predicting the accuracy of {len(q)} poses"):
             acc = predict_accuracy(robot, q, n_holdout=args.holdout, rng=seed, free=free, fix=fix,
-                                   sigma_p=sigma_p, sigma_r=sigma_r, orientation=args.orientation,
-                                   constraints=constraints,
+                                   noise=noise, constraints=constraints,
                                    candidates=None if args.no_bound else args.candidates)
         out = {"file": str(args.predict), "n": int(len(q)), "seed": seed,
                "n_parameters": len(acc.identified), "identified": list(acc.identified),
@@ -132,10 +132,10 @@ def cmd_plan(args):
     check_output(args.out, (args.robot, args.keep))
     keep = read_in_space(args.keep) if args.keep else None
     with progress(f"planning {args.poses} poses from {args.candidates} candidates"):
-        res = plan_poses(robot, args.poses, rng=args.seed, candidates=args.candidates, free=free,
-                         fix=fix, orientation=args.orientation, sigma_p=sigma_p, sigma_r=sigma_r,
-                         criterion=args.criterion, keep=keep, constraints=constraints,
-                         n_holdout=args.holdout, refine=not args.no_refine, bound=not args.no_bound)
+        res = plan_poses(robot, args.poses, rng=args.seed, criterion=args.criterion, keep=keep,
+                         constraints=constraints, noise=noise, free=free, fix=fix,
+                         search=Search(candidates=args.candidates, n_holdout=args.holdout,
+                                       refine=not args.no_refine, bound=not args.no_bound))
     write_joints(args.out, robot, file_joints(robot, res.q, space))  # q1..qn columns (INTERFACE.md)
     commit_outputs()
     if args.json:

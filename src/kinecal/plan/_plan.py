@@ -21,8 +21,7 @@ from ._constraints import Constraints, feasible_configurations
 from ._design import (CRITERIA, _criterion_value, _exchange_scores, _information, _normalised,
                       _rank_update, _rms_floor, _tolerance, design_bound, design_search,
                       observability_indices)
-from ._predict import (DEFAULT_SIGMA_P, DEFAULT_SIGMA_R, _accuracy, _candidates, _check_noise,
-                       _compress, weighted_jacobian)
+from ._predict import Noise, _accuracy, _candidates, _compress, check_holdout, weighted_jacobian
 
 
 def refine_design(robot, q, U_of, constraints, rng, *, U_keep=None, criterion="D", H=None,
@@ -157,58 +156,78 @@ def resolve_seed(rng) -> int:
     raise InputError(f"rng: expected an int seed, a numpy Generator or None, got {type(rng).__name__}")
 
 
-def plan_poses(robot, n, *, rng=None, candidates=10000, free=None, fix=(), orientation=False,
-               sigma_p=DEFAULT_SIGMA_P, sigma_r=DEFAULT_SIGMA_R, criterion="D", keep=None,
-               constraints=None, n_holdout=2000, refine=True, bound=True,
-               **constraint_args) -> PlanResult:
-    """Choose ``n`` configurations that calibrate ``robot`` best.
+@dataclass(frozen=True)
+class Search:
+    """How hard :func:`plan_poses` looks (its effort, not what it optimises).
 
-    Parameters
+    Attributes
     ----------
-    robot : Robot, the nominal model (its base and tool as well known as they are)
-    n : int, how many poses to plan
-    rng : int seed, numpy Generator or None; the seed used is in the result
     candidates : int, random feasible configurations to choose from
-    free : sequence of str, optional, candidate parameters (names, groups, globs); default
-        every parameter of the model, base and tool included; the criterion is over the
-        ones the candidate set identifies (:func:`kinecal.identifiability`)
-    fix : sequence of str, parameters held (not identified)
-    orientation : bool, full-pose measurements (position only by default)
-    sigma_p, sigma_r : float, measurement noise per axis (m, rad)
-    criterion : "D" (default), "A" or "I" (predicted held-out error); see the module docstring
-    keep : array-like, shape (K, n_joints), poses already measured or to be measured: the
-        plan extends them (they count in the criterion and are never dropped)
-    constraints : Constraints, or its fields as keyword arguments (``box=...``, ...)
     n_holdout : int, random feasible configurations for the predicted error (and "I")
     refine : bool, after the exchanges over the candidates, move each pose locally where
         that improves the criterion (:func:`refine_design`)
     bound : bool, also bound what any ``n`` of the candidates and planned poses could reach
-        (:func:`design_bound`): the plan's ``efficiency`` and the ``rms_floor``
-
-    Returns
-    -------
-    PlanResult
+        (:func:`~kinecal.plan._design.design_bound`): the plan's ``efficiency`` and the
+        ``rms_floor``
     """
-    t0 = time.perf_counter()
+
+    candidates: int = 10000
+    n_holdout: int = 2000
+    refine: bool = True
+    bound: bool = True
+
+    def __post_init__(self):
+        check_holdout(self.n_holdout)
+
+
+@dataclass(frozen=True, eq=False)
+class _Problem:
+    """The candidates of a plan and their column-scaled weighted Jacobians.
+
+    Attributes
+    ----------
+    Q : array, shape (N, n_joints), the feasible candidates; drawn : int, configurations drawn
+    ident : Identifiability over the candidates; names : list of str, its identified ones
+    scale : array, shape (p,), the RMS column norm of the candidates' weighted Jacobian
+    U : array, shape (N, r, p), the candidates' weighted Jacobians over ``scale``
+    U_keep : array, shape (K, r, p), or None, the kept poses' ones
+    Jh : array, shape (H, 3, p), the held-out configurations' position Jacobian (m)
+    H : array, shape (p, p), the held-out moment matrix of ``Jh / scale``
+    """
+
+    Q: np.ndarray
+    drawn: int
+    ident: object
+    names: list
+    scale: np.ndarray
+    U: np.ndarray
+    U_keep: np.ndarray
+    Jh: np.ndarray
+    H: np.ndarray
+
+    def scaled(self, robot, q, noise) -> np.ndarray:
+        """Shape (M, r, p): the column-scaled weighted Jacobians at ``q``."""
+        return weighted_jacobian(robot, q, self.names, noise) / self.scale
+
+
+def _check_request(robot, n, criterion, search, keep) -> np.ndarray:
+    """The kept poses as an array, shape (K, n_joints), once the request is checked."""
     if criterion not in CRITERIA:
         raise InputError(f"criterion: unknown {criterion!r} ({', '.join(CRITERIA)})")
-    if constraints is None:
-        constraints = Constraints(**constraint_args)
-    elif constraint_args:
-        raise InputError("give either constraints= or constraint keywords, not both")
     if not (isinstance(n, (int, np.integer)) and n >= 1):
         raise InputError(f"poses: expected a positive whole number, got {n!r}")
+    candidates = search.candidates
     if not (isinstance(candidates, (int, np.integer)) and candidates >= n):
         raise InputError(f"candidates: expected a whole number of at least the poses ({n}), got {candidates!r}")
-    _check_noise(sigma_p, sigma_r, n_holdout)
     keep = np.zeros((0, robot.n_joints)) if keep is None else np.asarray(keep, dtype=float)
     if keep.ndim != 2 or keep.shape[1] != robot.n_joints or not np.all(np.isfinite(keep)):
         raise InputError(f"keep: expected finite joints of shape (K, {robot.n_joints}), got {keep.shape}")
-    seed = resolve_seed(rng)
-    gen = np.random.default_rng(seed)
+    return keep
 
-    report(0.0, "candidates")
-    Q, drawn = feasible_configurations(robot, candidates, gen, constraints)
+
+def _candidate_problem(robot, n, keep, gen, constraints, noise, search, free, fix) -> _Problem:
+    """Draw the candidates and held-out configurations; what they identify, scaled."""
+    Q, drawn = feasible_configurations(robot, search.candidates, gen, constraints)
     if len(Q) < n:
         probe = random_configurations(robot, 2000, gen, limits=constraints.joint_limits(robot))
         passing = ", ".join(f"{k} {100 * np.mean(v):.3g}%" for k, v in
@@ -216,15 +235,14 @@ def plan_poses(robot, n, *, rng=None, candidates=10000, free=None, fix=(), orien
         raise InputError(f"the constraints leave {len(Q)} feasible configurations in {drawn} random "
                          f"draws within the joint limits; {n} poses are needed (configurations "
                          f"meeting each constraint: {passing})")
-    Qh, _ = feasible_configurations(robot, n_holdout, gen, constraints)
-    _, J = identification_jacobian(robot, Q, orientation=orientation)
-    Jall = weighted_jacobian(robot, Q, robot.param_names, sigma_p=sigma_p, sigma_r=sigma_r,
-                             orientation=orientation, J=J)
+    Qh, _ = feasible_configurations(robot, search.n_holdout, gen, constraints)
+    _, J = identification_jacobian(robot, Q, orientation=noise.orientation)
+    Jall = weighted_jacobian(robot, Q, robot.param_names, noise, J=J)
     ident = identifiability(robot, None, _candidates(robot, free, fix), J=_compress(Jall))
     names = ident.identified
     if not names:
         raise InputError("the candidate configurations identify no parameter")
-    rows = 6 if orientation else 3
+    rows = noise.rows
     if (n + len(keep)) * rows < len(names):
         raise InputError(f"{n + len(keep)} poses give {(n + len(keep)) * rows} equations for "
                          f"{len(names)} identifiable parameters; plan at least "
@@ -232,45 +250,100 @@ def plan_poses(robot, n, *, rng=None, candidates=10000, free=None, fix=(), orien
     idx = [robot.param_names.index(nm) for nm in names]
     Jw = Jall[:, :, idx]
     scale = np.sqrt(np.mean(np.sum(Jw ** 2, axis=1), axis=0))
-    U = Jw / scale
-    Uk = None
-    if len(keep):
-        Uk = weighted_jacobian(robot, keep, names, sigma_p=sigma_p, sigma_r=sigma_r,
-                               orientation=orientation) / scale
+    Uk = weighted_jacobian(robot, keep, names, noise) / scale if len(keep) else None
     _, Jh = identification_jacobian(robot, Qh, orientation=False)
     Jh = Jh[:, :, idx]
     Js = Jh / scale
     H = np.einsum("hri,hrj->ij", Js, Js) / len(Qh)
+    return _Problem(Q=Q, drawn=drawn, ident=ident, names=list(names), scale=scale, U=Jw / scale,
+                    U_keep=Uk, Jh=Jh, H=H)
 
-    with span(0.05, 0.15 if bound else 0.8, "choosing"):
-        chosen, exchanges = design_search(U, n, U_keep=Uk, criterion=criterion, H=H)
-    q = Q[chosen]
+
+def _choose(robot, n, problem, gen, constraints, noise, criterion, search):
+    """The design: greedy and exchanges over the candidates, then local moves.
+
+    Returns
+    -------
+    q : array, shape (n, n_joints); exchanges : int; moves : int
+    """
+    with span(0.05, 0.15 if search.bound else 0.8, "choosing"):
+        chosen, exchanges = design_search(problem.U, n, U_keep=problem.U_keep, criterion=criterion,
+                                          H=problem.H)
+    q = problem.Q[chosen]
     moves = 0
-    report(0.15 if bound else 0.8, "refining")
-    if refine:
+    report(0.15 if search.bound else 0.8, "refining")
+    if search.refine:
         def U_of(qc):
-            return weighted_jacobian(robot, qc, names, sigma_p=sigma_p, sigma_r=sigma_r,
-                                     orientation=orientation) / scale
-        q, moves = refine_design(robot, q, U_of, constraints, gen, U_keep=Uk, criterion=criterion, H=H)
-    Jd = weighted_jacobian(robot, np.vstack([keep, q]), names, sigma_p=sigma_p, sigma_r=sigma_r,
-                           orientation=orientation)
-    Ustack = (Jd / scale).reshape(-1, len(names))
+            return problem.scaled(robot, qc, noise)
+        q, moves = refine_design(robot, q, U_of, constraints, gen, U_keep=problem.U_keep,
+                                 criterion=criterion, H=problem.H)
+    return q, exchanges, moves
+
+
+def _efficiency(problem, n, U_plan, criterion, value):
+    """The plan's certified efficiency and the rms floor (m), over the candidates and the
+    plan's own poses (refined ones are off the grid)."""
+    Ub = np.concatenate([problem.U, U_plan])
+    with span(0.2, 0.6 if criterion != "I" else 1.0, "bounding"):
+        floor, rms_floor = _rms_floor(Ub, n, problem.U_keep, problem.H)
+    with span(0.6, 1.0, "bounding"):
+        own = floor if criterion == "I" else design_bound(Ub, n, U_keep=problem.U_keep,
+                                                          criterion=criterion, H=problem.H)
+    return own.efficiency(value, len(problem.names)), rms_floor
+
+
+def plan_poses(robot, n, *, rng=None, criterion="D", keep=None, constraints=None, noise=None,
+               free=None, fix=(), search=None) -> PlanResult:
+    """Choose ``n`` configurations that calibrate ``robot`` best.
+
+    Parameters
+    ----------
+    robot : Robot, the nominal model (its base and tool as well known as they are)
+    n : int, how many poses to plan
+    rng : int seed, numpy Generator or None; the seed used is in the result
+    criterion : "D" (default), "A" or "I" (predicted held-out error); see docs/planning.md
+    keep : array-like, shape (K, n_joints), poses already measured or to be measured: the
+        plan extends them (they count in the criterion and are never dropped)
+    constraints : Constraints, what every planned configuration must satisfy (default
+        ``Constraints()``: the robot's joint limits)
+    noise : Noise, the measurements' noise per axis and whether they include orientation
+        (default ``Noise()``: position only, 0.025 mm)
+    free : sequence of str, optional, candidate parameters (names, groups, globs); default
+        every parameter of the model, base and tool included; the criterion is over the
+        ones the candidate set identifies (:func:`kinecal.identifiability`)
+    fix : sequence of str, parameters held (not identified)
+    search : Search, the effort: candidates, held-out configurations, local refinement,
+        the bound (default ``Search()``)
+
+    Returns
+    -------
+    PlanResult
+    """
+    t0 = time.perf_counter()
+    constraints = Constraints() if constraints is None else constraints
+    noise = Noise() if noise is None else noise
+    search = Search() if search is None else search
+    keep = _check_request(robot, n, criterion, search, keep)
+    seed = resolve_seed(rng)
+    gen = np.random.default_rng(seed)
+
+    report(0.0, "candidates")
+    problem = _candidate_problem(robot, n, keep, gen, constraints, noise, search, free, fix)
+    q, exchanges, moves = _choose(robot, n, problem, gen, constraints, noise, criterion, search)
+    Jd = weighted_jacobian(robot, np.vstack([keep, q]), problem.names, noise)
+    Ustack = (Jd / problem.scale).reshape(-1, len(problem.names))
     M = Ustack.T @ Ustack
-    rms, mean, _ = _accuracy(Jd, Jh)
-    value = _criterion_value(M, criterion, None if criterion == "A" else H)
+    rms, mean, _ = _accuracy(Jd, problem.Jh)
+    value = _criterion_value(M, criterion, None if criterion == "A" else problem.H)
     efficiency = rms_floor = None
-    if bound:  # over the candidates and the plan's own poses (refined ones are off the grid)
-        Ub = np.concatenate([U, Jd[len(keep):] / scale])
-        with span(0.2, 0.6 if criterion != "I" else 1.0, "bounding"):
-            floor, rms_floor = _rms_floor(Ub, n, Uk, H)
-        with span(0.6, 1.0, "bounding"):
-            own = floor if criterion == "I" else design_bound(Ub, n, U_keep=Uk, criterion=criterion, H=H)
-        efficiency = own.efficiency(value, len(names))
+    if search.bound:
+        efficiency, rms_floor = _efficiency(problem, n, Jd[len(keep):] / problem.scale, criterion, value)
     return PlanResult(q=q, kept=keep, criterion=criterion, value=value,
                       log_det=_criterion_value(M, "D", None),
                       observability=observability_indices(Ustack, len(Jd)),
-                      predicted_rms=rms, predicted_mean=mean, identified=tuple(names),
-                      unidentifiable=dict(ident.unidentifiable), seed=seed,
-                      n_candidates=len(Q), n_drawn=drawn, exchanges=exchanges, moves=moves,
-                      sigma_p=sigma_p, sigma_r=sigma_r, orientation=orientation,
-                      efficiency=efficiency, rms_floor=rms_floor, elapsed_s=time.perf_counter() - t0)
+                      predicted_rms=rms, predicted_mean=mean, identified=tuple(problem.names),
+                      unidentifiable=dict(problem.ident.unidentifiable), seed=seed,
+                      n_candidates=len(problem.Q), n_drawn=problem.drawn, exchanges=exchanges,
+                      moves=moves, sigma_p=noise.sigma_p, sigma_r=noise.sigma_r,
+                      orientation=noise.orientation, efficiency=efficiency, rms_floor=rms_floor,
+                      elapsed_s=time.perf_counter() - t0)

@@ -23,9 +23,42 @@ DEFAULT_SIGMA_R = math.radians(0.01)  # rad per axis: a 6-D tracker probe
 CHI3_MEAN = 2.0 * math.sqrt(2.0 / math.pi)  # E|z| for z ~ N(0, I_3)
 
 
-def weighted_jacobian(robot, q, names, *, sigma_p=DEFAULT_SIGMA_P, sigma_r=DEFAULT_SIGMA_R,
-                      orientation=False, J=None):
+@dataclass(frozen=True)
+class Noise:
+    """The measurements a pose set will give: their noise per axis and what they measure.
+
+    Attributes
+    ----------
+    sigma_p : float, m per position axis (default 0.025 mm: a laser tracker)
+    sigma_r : float, rad per orientation axis (default 0.01 degree: a 6-D tracker probe)
+    orientation : bool, full-pose measurements (position only by default)
+    """
+
+    sigma_p: float = DEFAULT_SIGMA_P
+    sigma_r: float = DEFAULT_SIGMA_R
+    orientation: bool = False
+
+    def __post_init__(self):
+        for k in ("sigma_p", "sigma_r"):
+            v = getattr(self, k)
+            if not (v > 0 and math.isfinite(v)):
+                raise InputError(f"{k}: the noise must be positive, got {v!r}")
+
+    @property
+    def rows(self) -> int:
+        """Equations per pose: 3 (position) or 6 (with orientation)."""
+        return 6 if self.orientation else 3
+
+
+def weighted_jacobian(robot, q, names, noise, *, J=None):
     """The noise-weighted identification Jacobian over ``names``.
+
+    Parameters
+    ----------
+    q : array, shape (M, n_joints)
+    noise : Noise
+    J : array, shape (M, 6, E), optional, the identification Jacobian at ``q`` (with
+        orientation rows where ``noise.orientation``)
 
     Returns
     -------
@@ -33,13 +66,13 @@ def weighted_jacobian(robot, q, names, *, sigma_p=DEFAULT_SIGMA_P, sigma_r=DEFAU
         ``sigma_p``, orientation rows over ``sigma_r``
     """
     if J is None:
-        _, J = identification_jacobian(robot, q, orientation=orientation)
+        _, J = identification_jacobian(robot, q, orientation=noise.orientation)
     all_names = robot.param_names
     idx = [all_names.index(n) for n in names]
-    Jw = J[:, : 6 if orientation else 3][:, :, idx].copy()
-    Jw[:, :3] /= sigma_p
-    if orientation:
-        Jw[:, 3:] /= sigma_r
+    Jw = J[:, :noise.rows][:, :, idx].copy()
+    Jw[:, :3] /= noise.sigma_p
+    if noise.orientation:
+        Jw[:, 3:] /= noise.sigma_r
     return Jw
 
 
@@ -112,8 +145,7 @@ def _accuracy(Jw_design, Jp_holdout):
 
 
 def predict_accuracy(robot, q, *, holdout=None, n_holdout=2000, rng=None, free=None, fix=(),
-                     sigma_p=DEFAULT_SIGMA_P, sigma_r=DEFAULT_SIGMA_R, orientation=False,
-                     constraints=None, candidates=None) -> Accuracy:
+                     noise=None, constraints=None, candidates=None) -> Accuracy:
     """Predicted held-out position error of a model calibrated from measurements at ``q``.
 
     The pose set identifies what :func:`kinecal.identifiability` finds among ``free`` (every
@@ -126,12 +158,16 @@ def predict_accuracy(robot, q, *, holdout=None, n_holdout=2000, rng=None, free=N
     holdout : array-like, shape (H, n), optional, where to predict; by default ``n_holdout``
         random configurations within the limits that satisfy ``constraints``
     rng : numpy Generator, int seed or None, for the held-out draw (and the candidates)
+    noise : Noise, the measurements' noise and whether they include orientation (default
+        ``Noise()``: position only, 0.025 mm)
+    constraints : Constraints, where the held-out configurations (and candidates) may be
     candidates : int, optional, also bound what any set of as many poses could predict: draw
         that many feasible configurations and give the ``rms_floor``
     """
     q = np.asarray(q, dtype=float)
     constraints = constraints or Constraints()
-    _check_noise(sigma_p, sigma_r, n_holdout)
+    noise = noise or Noise()
+    check_holdout(n_holdout)
     if candidates is not None and not (isinstance(candidates, (int, np.integer)) and candidates >= 0):
         raise InputError(f"candidates: expected a whole number, zero or more, got {candidates!r}")
     gen = np.random.default_rng(rng)
@@ -140,18 +176,15 @@ def predict_accuracy(robot, q, *, holdout=None, n_holdout=2000, rng=None, free=N
         if not len(holdout):
             raise InputError(f"no configuration in {drawn} random draws within the joint limits "
                              "meets the constraints: nowhere to predict the error")
-    _, J = identification_jacobian(robot, q, orientation=orientation)
+    _, J = identification_jacobian(robot, q, orientation=noise.orientation)
     names = _candidates(robot, free, fix)
-    Jall = weighted_jacobian(robot, q, robot.param_names, sigma_p=sigma_p, sigma_r=sigma_r,
-                             orientation=orientation, J=J)
+    Jall = weighted_jacobian(robot, q, robot.param_names, noise, J=J)
     ident = identifiability(robot, None, names, J=_compress(Jall))
-    Jw = weighted_jacobian(robot, q, ident.identified, sigma_p=sigma_p, sigma_r=sigma_r,
-                           orientation=orientation, J=J)
-    _, Jh = identification_jacobian(robot, holdout, orientation=orientation)
+    Jw = weighted_jacobian(robot, q, ident.identified, noise, J=J)
+    _, Jh = identification_jacobian(robot, holdout, orientation=noise.orientation)
     idx = [robot.param_names.index(n) for n in ident.identified]
     rms, mean, std = _accuracy(Jw, Jh[:, :3, idx])
-    Wh = weighted_jacobian(robot, holdout, ident.identified, sigma_p=sigma_p, sigma_r=sigma_r,
-                           orientation=orientation, J=Jh)
+    Wh = weighted_jacobian(robot, holdout, ident.identified, noise, J=Jh)
     scale = np.sqrt(np.mean(np.sum(Wh ** 2, axis=1), axis=0))
     Ws = Jw / scale
     U = Ws.reshape(-1, len(idx))
@@ -159,8 +192,7 @@ def predict_accuracy(robot, q, *, holdout=None, n_holdout=2000, rng=None, free=N
     floor, Qc = None, ()
     if candidates:
         Qc, _ = feasible_configurations(robot, candidates, gen, constraints)
-        Uc = weighted_jacobian(robot, Qc, ident.identified, sigma_p=sigma_p, sigma_r=sigma_r,
-                               orientation=orientation) / scale
+        Uc = weighted_jacobian(robot, Qc, ident.identified, noise) / scale
         Js = Jh[:, :3, idx] / scale
         H = np.einsum("hri,hrj->ij", Js, Js) / len(holdout)
         floor = _rms_floor(np.concatenate([Uc, Ws]), len(q), None, H)[1]
@@ -168,12 +200,11 @@ def predict_accuracy(robot, q, *, holdout=None, n_holdout=2000, rng=None, free=N
                     _criterion_value(M, "D", None), observability_indices(U, len(q)), floor, len(Qc))
 
 
-def _check_noise(sigma_p, sigma_r, n_holdout):
-    for k, v in (("sigma_p", sigma_p), ("sigma_r", sigma_r)):
-        if not (v > 0 and math.isfinite(v)):
-            raise InputError(f"{k}: the noise must be positive, got {v!r}")
+def check_holdout(n_holdout):
+    """``n_holdout``, checked: a positive whole number of held-out configurations."""
     if not (isinstance(n_holdout, (int, np.integer)) and n_holdout >= 1):
         raise InputError(f"holdout: expected a positive whole number of configurations, got {n_holdout!r}")
+    return n_holdout
 
 
 def _compress(J):
