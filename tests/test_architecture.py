@@ -175,3 +175,60 @@ def test_few_imports_inside_library_functions_and_each_says_why():
 
 def test_the_count_sees_imports_of_other_packages_too():
     assert any(m == "kinecal.formats._io" and "hashlib" in text for m, _, text in inner_imports())
+
+
+MAX_FUNCTION_LINES = 100
+# Functions still longer than MAX_FUNCTION_LINES, by ``module:qualified name``. The lead is
+# splitting these two (calibration into residual blocks, issue 15): empty this list then. A
+# name here that is no longer too long fails the test too, so the list cannot go stale.
+LONG_FUNCTIONS_ALLOWED = {
+    "kinecal.calibration._identify:calibrate",
+    "kinecal.calibration._identify:_solve",
+}
+
+
+def functions_over(tree, module, limit=MAX_FUNCTION_LINES):
+    """``{module:qualified name: lines}`` of every function or method in ``tree`` over
+    ``limit`` lines (``end_lineno - lineno + 1``, decorators not counted), nested ones included."""
+    out = {}
+
+    def visit(node, prefix):
+        for child in ast.iter_child_nodes(node):
+            if isinstance(child, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef)):
+                name = f"{prefix}{child.name}"
+                n = child.end_lineno - child.lineno + 1
+                if not isinstance(child, ast.ClassDef) and n > limit:
+                    out[f"{module}:{name}"] = n
+                visit(child, f"{name}.")
+            else:
+                visit(child, prefix)
+
+    visit(tree, "")
+    return out
+
+
+def long_functions(limit=MAX_FUNCTION_LINES):
+    """:func:`functions_over` for every module of the package."""
+    out = {}
+    for path in sorted(PACKAGE.rglob("*.py")):
+        out.update(functions_over(ast.parse(path.read_text(encoding="utf-8")), module_name(path), limit))
+    return out
+
+
+def test_the_length_check_sees_methods_and_nested_functions():
+    source = ("class A:\n    def m(self):\n" + "        x = 1\n" * 3
+              + "def f():\n    if True:\n        def g():\n            pass\n")
+    tree = ast.parse(source)
+    assert functions_over(tree, "x", limit=1) == {"x:A.m": 4, "x:f": 4, "x:f.g": 2}
+    assert functions_over(tree, "x", limit=3) == {"x:A.m": 4, "x:f": 4}
+    assert functions_over(tree, "x", limit=4) == {}
+    assert "kinecal.plan._plan:plan_poses" in long_functions(limit=10)
+
+
+def test_no_function_is_longer_than_100_lines():
+    found = long_functions()
+    offenders = {k: v for k, v in found.items() if k not in LONG_FUNCTIONS_ALLOWED}
+    listing = "\n".join(f"{k}: {v} lines" for k, v in sorted(offenders.items()))
+    assert not offenders, f"functions over {MAX_FUNCTION_LINES} lines:\n{listing}"
+    stale = sorted(LONG_FUNCTIONS_ALLOWED - set(found))
+    assert not stale, f"no longer over {MAX_FUNCTION_LINES} lines, remove from LONG_FUNCTIONS_ALLOWED: {stale}"
