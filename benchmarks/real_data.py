@@ -203,7 +203,7 @@ def six_per_joint(robot):
                     for s, m in zip(SIX, (Motion.TRANSLATION,) * 3 + (Motion.ROTATION,) * 3)]
         out.append(e)
     six = dataclasses.replace(robot, name=robot.name + "-six", convention=Convention.CHAIN,
-                              elements=tuple(out), _compiled=None)
+                              elements=tuple(out))
     return six, [n for n in six.param_names if n.startswith(("base.", "tool.")) or n.rsplit(".", 1)[-1] in SIX]
 
 

@@ -100,7 +100,7 @@ def with_axis_map(robot: Robot, amap: AxisMap | None) -> Robot:
             raise InputError(f"robot {robot.name!r}: {KEY} names {len(amap.names)} axes for "
                              f"{robot.n_joints} joints")
         meta[KEY] = amap
-    return dataclasses.replace(robot, meta=meta, _compiled=None)
+    return dataclasses.replace(robot, meta=meta)
 
 
 def _numbers(value, n, where):
@@ -233,5 +233,5 @@ def in_space(robot: Robot, space: JointSpace, names=None) -> Robot:
         return robot
     amap = axis_map(robot)
     names = tuple(names) if names is not None else amap.names
-    return dataclasses.replace(robot, joint_names=names, limits=controller_limits(robot), _compiled=None)
+    return dataclasses.replace(robot, joint_names=names, limits=controller_limits(robot))
 

@@ -20,6 +20,7 @@ import dataclasses
 import difflib
 import enum
 import fnmatch
+import functools
 import math
 from dataclasses import dataclass, field
 
@@ -105,7 +106,6 @@ class Robot:
     limits: np.ndarray
     parallel: tuple = ()
     meta: dict = field(default_factory=dict)
-    _compiled: object = field(default=None, repr=False, compare=False)
     # name -> element index, the names and the angle mask, built in __post_init__ from the
     # elements (whatever is passed): a lookup per parameter stays O(1), where a search of the
     # names made showing a 5000-joint URDF (45,000 parameters) quadratic
@@ -136,7 +136,15 @@ class Robot:
         object.__setattr__(self, "_index", index)
         object.__setattr__(self, "_names", names)
         object.__setattr__(self, "_angles", angles)
-        object.__setattr__(self, "_compiled", compile_chain(self))
+
+    @functools.cached_property
+    def _compiled(self):
+        """The chain's numeric layout (:func:`~kinecal.model._kinematics.compile_chain`), built
+        on first use (forward kinematics, a Jacobian, ``rebind``) and kept: the chain of a frozen
+        robot never changes. ``cached_property`` keeps it in the instance's ``__dict__`` (this
+        dataclass has no slots); no field is set, and a new robot (``with_params``,
+        ``dataclasses.replace``) compiles its own."""
+        return compile_chain(self)
 
     # -- parameters -----------------------------------------------------------------------
     @property
@@ -189,7 +197,7 @@ class Robot:
         elements = list(self.elements)
         for i, v in zip(idx, x):
             elements[i] = dataclasses.replace(elements[i], value=float(v))
-        return dataclasses.replace(self, elements=tuple(elements), _compiled=None)
+        return dataclasses.replace(self, elements=tuple(elements))
 
     def with_frame(self, prefix: str, T) -> "Robot":
         """A new robot with its ``base`` or ``tool`` frame set to the 4x4 transform ``T``."""
