@@ -37,7 +37,8 @@ import numpy as np
 
 import kinecal
 from kinecal.calibration import candidate_parameters, dh_from_chain
-from kinecal.calibration._identify import ILL_CONDITIONED, SECOND_LOOK_TOL, _column_equivalent, identifiability, register_frames, residuals
+from kinecal.calibration._identifiability import ILL_CONDITIONED
+from kinecal.calibration._identify import SECOND_LOOK_TOL, _column_equivalent, identifiability, register_frames, residuals
 from kinecal.model import identification_jacobian
 from kinecal.model._model import AXES, Convention, Element, Motion
 from kinecal.model._transforms import matrix_from_rpy

@@ -223,7 +223,7 @@ def test_a_together_dependency_dominated_by_one_column_still_names_its_partners(
     # all below a tenth of its own; the held column must still name whom it depends on
     robot = kinecal.load_robot("ur10e")
     names = list(robot.param_names)
-    sel = kinecal.calibration._identify.preference_order(robot, names)[:21]
+    sel = kinecal.calibration._identifiability.preference_order(robot, names)[:21]
     J = np.zeros((60, len(names)))
     cols = []
     for j in range(20):

@@ -299,7 +299,7 @@ def test_benchmark_planned_versus_random_and_predicted_versus_observed():
 
 
 # -- files and the command line ---------------------------------------------------------------
-@pytest.mark.filterwarnings("ignore::kinecal.formats._validate.KinecalWarning")  # beyond the limits: warned, read
+@pytest.mark.filterwarnings("ignore::kinecal.KinecalWarning")  # beyond the limits: warned, read
 @settings(max_examples=25, deadline=None)
 @given(st.lists(st.lists(st.floats(-10, 10, allow_nan=False), min_size=6, max_size=6), min_size=1, max_size=8))
 def test_joint_file_round_trip(tmp_path_factory, rows):
@@ -481,5 +481,5 @@ def test_simulate_and_predict_warn_on_a_joint_file_in_degrees(tmp_path, capsys):
     capsys.readouterr()
     meta = json.loads((tmp_path / "data.csv.json").read_text())
     assert len(meta["outliers"]) == 2 and meta["poses"] == 8
-    with pytest.warns(kinecal.formats._validate.KinecalWarning, match="degrees read as radians"):
+    with pytest.warns(kinecal.KinecalWarning, match="degrees read as radians"):
         FJ.read_joints(deg, robot)

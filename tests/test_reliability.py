@@ -15,7 +15,7 @@ import kinecal
 from kinecal.cli._cli import main
 from kinecal.formats._data import read_measurements
 from kinecal.formats._io import protect_inputs, read_text, write_atomic
-from kinecal.formats._validate import KinecalWarning
+from kinecal.formats._messages import KinecalWarning
 
 from reliability_script import load
 

@@ -15,7 +15,7 @@ import kinecal
 from kinecal import InputError
 from kinecal.model._kinematics import identification_jacobian
 from kinecal.formats._urdf import load_urdf, rpy_exact, urdf_text, write_urdf
-from kinecal.formats._validate import KinecalWarning
+from kinecal.formats._messages import KinecalWarning
 
 from conftest import REAL
 

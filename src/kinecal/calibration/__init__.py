@@ -7,5 +7,6 @@ __getattr__, __dir__, __all__ = lazy_exports(__name__, {
     '._evaluate': ('cross_validate', 'evaluate', 'split_holdout'),
     '._prediction': ('predicted_position_std', 'predicted_workspace_error'),
     '._errormodels': ('candidate_parameters', 'dh_from_chain', 'select_by_press'),
-    '._simulate': ('random_configurations', 'random_robot', 'simulate_measurements'),
+    '._simulate': ('random_robot', 'simulate_measurements'),
+    '..model._kinematics': ('random_configurations',),
 })

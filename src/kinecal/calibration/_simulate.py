@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..formats._data import Measurements
-from ..model._kinematics import forward_kinematics, random_configurations  # noqa: F401 (re-exported)
+from ..model._kinematics import forward_kinematics, random_configurations  # noqa: F401 (for _identifiability only)
 from ..model._transforms import matrix_from_rotvec
 from ..formats._robotfile import load_robot
 

@@ -8,9 +8,9 @@ import numpy as np
 
 from ._evaluate import cross_validate
 from ._identify import calibrate, identifiability
-from ..model._kinematics import forward_kinematics
+from ..model._kinematics import forward_kinematics, random_configurations
 from ..formats._robotfile import load_robot
-from ._simulate import random_configurations, simulate_measurements, tracker_cell
+from ._simulate import simulate_measurements, tracker_cell
 
 
 def tracker_trial(seed, *, poses=120, noise=0.025e-3, outliers=0, outlier_size=3e-3, held_out=500,

@@ -127,7 +127,7 @@ def print_json(obj):
 
 
 def warn(message):
-    from ..formats._validate import one_line
+    from ..formats._messages import one_line
     print(f"warning: {one_line(message)}", file=sys.stderr)
 
 
@@ -516,7 +516,8 @@ def cmd_simulate(args):
     from .._errors import InputError
     from ..formats._io import commit_outputs, write_atomic
     from ..formats._robotfile import dict_from_robot, robot_file_text
-    from ..calibration._simulate import random_configurations, random_robot, simulate_measurements
+    from ..calibration._simulate import random_robot, simulate_measurements
+    from ..model._kinematics import random_configurations
 
     if args.poses is not None and args.poses < 1:
         raise InputError(f"--poses {args.poses}: must be at least 1")

@@ -53,7 +53,8 @@ def run_demo(*, poses=200, holdout=100, noise_mm=0.02, seed=1, free_frames=False
 
     from ..calibration._identify import calibrate, row_errors
     from ..formats._robotfile import load_robot
-    from ..calibration._simulate import random_configurations, simulate_measurements
+    from ..calibration._simulate import simulate_measurements
+    from ..model._kinematics import random_configurations
     t0 = time.perf_counter()
     ref, act = load_robot(REFERENCE), load_robot(ACTUAL)
     rng = np.random.default_rng(seed)

@@ -33,10 +33,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from .._errors import InputError
-from ..model._kinematics import check_joints, forward_kinematics, joint_jacobian
+from ..model._kinematics import check_joints, forward_kinematics, joint_jacobian, random_configurations
 from ..model._transforms import matrix_from_rotvec, rotvec_from_matrix, transform_from
 from ..formats._data import ANGLE_UNITS, _check_distinct, _Table, read_joint_table
-from ..calibration._simulate import random_configurations
 
 STATUSES = ("converged", "out of limits", "singular", "out of reach", "not converged")
 

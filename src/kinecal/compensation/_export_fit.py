@@ -18,10 +18,9 @@ import shlex
 import numpy as np
 
 from ..formats._export import screw_part, ur_layout, _nominal_rows
-from ..model._kinematics import forward_kinematics
+from ..model._kinematics import forward_kinematics, random_configurations
 from ..model._model import Convention, Robot
 from ..model._robots import builtin_name
-from ..calibration._simulate import random_configurations
 from ..model._transforms import rotvec_from_matrix
 from ..formats._ur import dh_from_hayati, dh_frames, link_matrix
 

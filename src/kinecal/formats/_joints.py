@@ -17,7 +17,7 @@ def read_joints(path, robot, *, joint_unit="rad") -> np.ndarray:
     other columns (a measurement file's ``x, y, z``) are ignored. Validated where every CSV
     is (:func:`kinecal.formats._data.read_joint_table`, docs/reliability.md); joints outside the
     limits, or in a unit that looks wrong (degrees read as radians), give a
-    :class:`~kinecal.formats._validate.KinecalWarning`, as in a measurement file.
+    :class:`~kinecal.KinecalWarning`, as in a measurement file.
 
     Returns
     -------

@@ -11,7 +11,8 @@ import yaml
 
 from ..model._axes import KEY as AXES_KEY, axis_map, axis_map_from_dict, dict_from_axis_map, with_axis_map
 from .._errors import InputError
-from ._validate import number_problem, robot_warnings, warn
+from ._messages import warn
+from ._validate import number_problem, robot_warnings
 from ..model._model import (Convention, Element, JointType, Motion, Robot, _suggest, dh_robot,
                      dh_rows, frame_elements, FRAME_PARAMS)
 from ._urdf import load_urdf, robot_urdf_text

@@ -44,7 +44,8 @@ from .._errors import InputError
 from ..model._model import (AXES, FRAME_PARAMS, Convention, Element, JointType, Motion, Robot, _suggest,
                      element_matrix, frame_elements)
 from ..model._transforms import invert_transform, matrix_from_axis_angle, matrix_from_rpy
-from ._validate import KinecalWarning, number_problem
+from ._messages import KinecalWarning
+from ._validate import number_problem
 from ._io import read_text, write_atomic
 from ..model._kinematics import _frame_to_z
 

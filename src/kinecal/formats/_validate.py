@@ -17,7 +17,7 @@ import unicodedata
 import numpy as np
 
 from .._errors import ComputationError, InputError
-from ._messages import KinecalWarning, one_line, warn  # noqa: F401 (re-exported: readers import them from here)
+from ._messages import warn  # noqa: F401 (re-exported for formats._data only; drop with it)
 from ..model._kinematics import forward_kinematics
 from ..model._model import JointType, Motion
 

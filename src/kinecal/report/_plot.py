@@ -18,7 +18,7 @@ import sys
 import numpy as np
 
 from ._numbers import axis_residuals, correlated_pairs, pose_errors
-from ..calibration._identify import ILL_CONDITIONED
+from ..calibration._identifiability import ILL_CONDITIONED
 
 BEFORE = "#d9822b"   # orange: the nominal model
 AFTER = "#1f5fa8"    # blue: the calibrated model

@@ -24,7 +24,7 @@ import numpy as np
 from .._errors import InputError
 from ..formats._io import sha256_file, write_atomic
 from ..model._model import Convention, dh_rows
-from ..formats._validate import warn
+from ..formats._messages import warn
 from ..calibration._trust import cv_text, predicted_text, sigma_line, verdict
 from . import _plot
 from ._numbers import HIGH_CORRELATION, axis_residuals, correlated_pairs, error_stats, pose_errors
