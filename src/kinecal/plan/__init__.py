@@ -1,4 +1,4 @@
-"""Planning: pose constraints, design algebra, accuracy prediction, joint files."""
+"""Planning: pose constraints, design algebra, accuracy prediction (and the joint files of formats)."""
 
 from .._lazy import lazy_exports
 
