@@ -20,26 +20,10 @@ LAYERS = ["model", "formats", "calibration", "plan", "compensation", "report", "
 # subpackages first: a name is reported by the subpackage it lives in (kinecal.model.Robot)
 PACKAGES = [f"kinecal.{layer}" for layer in LAYERS] + ["kinecal"]
 
-# TEMPORARY: public functions in the modules being rewritten while the hints landed
-# (calibration/_identify.py, _identifiability.py, formats/_data.py, plan/, model/_model.py);
-# the lead annotates them after the block refactor and empties this list.
-NOT_YET_ANNOTATED = {
-    "kinecal.model.Robot.select",
-    "kinecal.model.Robot.with_frame",
-    "kinecal.model.Robot.with_params",
-    "kinecal.model.dh_robot",
-    "kinecal.plan.Constraints.feasible",
-    "kinecal.plan.feasible_configurations",
-    "kinecal.plan.Constraints.joint_limits",
-    "kinecal.plan.Constraints.masks",
-    "kinecal.plan.plan_poses",
-    "kinecal.plan.predict_accuracy",
-    "kinecal.plan.read_joints",
-    "kinecal.plan.write_joints",
-}
-
-# TEMPORARY: its __init__ is being rewritten with plan/; it gets the TYPE_CHECKING block then.
-NO_TYPED_EXPORTS_YET = {"kinecal.plan"}
+# Public functions allowed without full hints, and packages without typed exports: none (a
+# name here that is annotated now fails the test, so the lists cannot go stale)
+NOT_YET_ANNOTATED: set = set()
+NO_TYPED_EXPORTS_YET: set = set()
 
 
 def _methods(cls):

@@ -14,7 +14,8 @@ __getattr__, __dir__, __all__ = lazy_exports(__name__, {
     '._prediction': ('predicted_position_std', 'predicted_workspace_error'),
     '._errormodels': ('candidate_parameters', 'dh_from_chain', 'select_by_press'),
     '._touch': ('PlaneBlock', 'TouchPointBlock'),
-    '._simulate': ('random_configurations', 'random_robot', 'simulate_measurements'),
+    '._simulate': ('random_robot', 'simulate_measurements'),
+    '..model._kinematics': ('random_configurations',),
     '._trials': ('summarise_trials', 'tracker_trial', 'uncertainty_trial'),
     '._trust': ('format_verdict', 'verdict'),
 })
@@ -29,6 +30,7 @@ if TYPE_CHECKING:  # the same names for type checkers (tests/test_public_api.py 
     from ._prediction import predicted_position_std, predicted_workspace_error
     from ._errormodels import candidate_parameters, dh_from_chain, select_by_press
     from ._touch import PlaneBlock, TouchPointBlock
-    from ._simulate import random_configurations, random_robot, simulate_measurements
+    from ._simulate import random_robot, simulate_measurements
+    from ..model._kinematics import random_configurations
     from ._trials import summarise_trials, tracker_trial, uncertainty_trial
     from ._trust import format_verdict, verdict

@@ -21,7 +21,8 @@ import numpy as np
 
 from .._errors import InputError
 from ..model._transforms import common_normal
-from ._identify import CalibrationResult, calibrate, residuals
+from ._identifiability import residuals
+from ._identify import CalibrationResult, calibrate
 from ..model._model import dh_robot, element_matrix
 from ..model._kinematics import forward_kinematics
 

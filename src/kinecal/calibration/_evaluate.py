@@ -8,7 +8,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ._blocks import blocks_for, own_names
-from ._identify import calibrate, row_errors
+from ._identifiability import row_errors
+from ._identify import calibrate
 from ..formats._validate import check_finite_errors
 from .._progress import report
 from .._errors import InputError

@@ -16,11 +16,11 @@ import numpy as np
 
 from .._errors import InputError
 from ..formats._validate import CONSTANT_JOINT, _plural
+from ..model._kinematics import random_configurations
 from ..model._model import Convention, Robot
 from ._blocks import (Block, block_residuals, blocks_for, n_equations, n_rows, own_names, own_start,
                       parameter_names, reference_key, reference_measurements, row_errors_by_unit, row_sums)
 from ._blockwise import data_blocks, gram_update, triangular_update
-from ._simulate import random_configurations
 
 DEPENDENCY_TOL = 1e-8    # relative residual of a unit column after projection: structural
 ILL_CONDITIONED = 1e3    # condition number of the column-scaled Jacobian that earns a warning

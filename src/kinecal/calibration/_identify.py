@@ -27,10 +27,9 @@ from ..model._transforms import kabsch, rpy_from_matrix
 from ..formats._validate import CONSTANT_JOINT, check_finite_errors, check_fit, check_improvement
 from ..formats._data import Measurements
 from ._blocks import Block, blocks_for, n_equations, n_rows, own_names, own_start, parameter_names
-from ._identifiability import (DEPENDENCY_TOL, ILL_CONDITIONED, WEAK_DIRECTION, Identifiability,  # noqa: F401 (re-exported)
-                               preference_order, _column_factor,
-                               _gram, _row_norms, _triangular_factor, excitation_report,
-                               identifiability, residual_vector, residuals, row_errors, split_residuals)
+from ._identifiability import (DEPENDENCY_TOL, WEAK_DIRECTION, _column_factor, _gram, _row_norms,
+                               _triangular_factor, excitation_report, identifiability, residual_vector,
+                               residuals, row_errors, split_residuals)
 
 METHODS = ("lm", "gauss-newton")
 LOSSES = ("linear", "huber", "soft_l1")

@@ -7,7 +7,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ..formats._data import Measurements
-from ..model._kinematics import forward_kinematics, random_configurations  # noqa: F401 (re-exported)
+from ..model._kinematics import forward_kinematics
 from ..model._transforms import matrix_from_rotvec
 from ..formats._robotfile import load_robot
 
@@ -79,7 +79,6 @@ def simulate_measurements(robot: Robot, q: ArrayLike, rng: np.random.Generator |
         if angle_noise > 0:
             R = matrix_from_rotvec(rng.normal(0.0, angle_noise, (M, 3))) @ R
     meta = {"true_position": true_p, "outliers": bad, "noise": noise, "angle_noise": angle_noise}
-    # TEMPORARY ignore: formats/_data.py types Measurements' optional fields without None
     return Measurements(q, p, R, None, max(noise, 1e-6), max(angle_noise, 1e-6), None, source,
                         tuple(robot.joint_names), meta)
 

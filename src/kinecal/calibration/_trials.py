@@ -8,10 +8,11 @@ from typing import Any, Sequence
 import numpy as np
 
 from ._evaluate import cross_validate
-from ._identify import calibrate, identifiability
-from ..model._kinematics import forward_kinematics
+from ._identifiability import identifiability
+from ._identify import calibrate
+from ..model._kinematics import forward_kinematics, random_configurations
 from ..formats._robotfile import load_robot
-from ._simulate import random_configurations, simulate_measurements, tracker_cell
+from ._simulate import simulate_measurements, tracker_cell
 
 
 def tracker_trial(seed: int, *, poses: int = 120, noise: float = 0.025e-3, outliers: int = 0,

@@ -132,7 +132,7 @@ def print_json(obj):
 
 
 def warn(message):
-    from ..formats._validate import one_line
+    from ..formats._messages import one_line
     print(f"warning: {one_line(message)}", file=sys.stderr)
 
 
@@ -195,7 +195,7 @@ def resolve_seed(seed):
     if seed is not None:
         return int(seed)
     import numpy as np
-    return int(np.random.SeedSequence().entropy % (2 ** 32))
+    return int(np.random.SeedSequence().generate_state(1)[0])  # 32 fresh bits of the OS's entropy
 
 
 # -- progress -----------------------------------------------------------------------------------
@@ -533,7 +533,8 @@ def cmd_simulate(args):
     from .._errors import InputError
     from ..formats._io import commit_outputs, write_atomic
     from ..formats._robotfile import dict_from_robot, robot_file_text
-    from ..calibration._simulate import random_configurations, random_robot, simulate_measurements
+    from ..calibration._simulate import random_robot, simulate_measurements
+    from ..model._kinematics import random_configurations
 
     if args.poses is not None and args.poses < 1:
         raise InputError(f"--poses {args.poses}: must be at least 1")
@@ -566,7 +567,7 @@ def cmd_simulate(args):
     space = resolve_joint_space(robot, args.joint_space)
     touch = args.touch_points is not None or args.planes is not None
     if args.joints:
-        from ..plan._plan import read_joints  # warns on joints outside the limits, degrees as radians
+        from ..formats._joints import read_joints  # warns on joints outside the limits, degrees as radians
         q = model_joints(robot, read_joints(args.joints, in_space(robot, space), joint_unit=args.joint_unit), space)
     elif args.poses is not None:
         q = random_configurations(robot, args.poses, rng)
@@ -708,7 +709,7 @@ def cmd_demo(args):
     return 0
 
 
-def register(sub):
+def _register_demo(sub):
     p = sub.add_parser("demo", help="the seed's simulation end to end (reference and actual UR5 DH)",
                        description="Simulate the seed's experiment: random poses of the 'actual' UR5, "
                                    "measured flange positions with laser-tracker noise, identification "
@@ -729,6 +730,8 @@ def register(sub):
                         "measures the flange in the robot base, so by default they are held")
     p.set_defaults(func=cmd_demo)
 
+
+def _register_calibrate(sub):
     p = sub.add_parser("calibrate", help="identify a robot's parameters from measurements",
                        description="Identify the parameters of ROBOT from the measurements in DATA "
                                    "and write the calibrated robot to OUT.")
@@ -768,6 +771,8 @@ def register(sub):
     add_artifact_arg(p)
     p.set_defaults(func=cmd_calibrate)
 
+
+def _register_evaluate(sub):
     p = sub.add_parser("evaluate", help="errors of a model against measurements")
     p.add_argument("robot_file", metavar="ROBOT", help=ROBOT_HELP)
     p.add_argument("data", metavar="DATA", help="measurement CSV")
@@ -780,6 +785,8 @@ def register(sub):
     add_artifact_arg(p)
     p.set_defaults(func=cmd_evaluate)
 
+
+def _register_simulate(sub):
     p = sub.add_parser("simulate", help="write simulated measurements of a robot",
                        description="Random poses within the joint limits of ROBOT (or the poses "
                                    "of --joints POSES.csv), measured on an "
@@ -825,11 +832,25 @@ def register(sub):
     p.add_argument("--save-actual", metavar="FILE", help="also write the measured robot as a robot file (a URDF where FILE ends in .urdf)")
     p.set_defaults(func=cmd_simulate)
 
+
+def _register_robots(sub):
     p = sub.add_parser("robots", help="list the built-in robots")
     p.set_defaults(func=cmd_robots)
 
+
+def _register_show(sub):
     p = sub.add_parser("show", help="print a robot's parameters (mm, deg)")
     p.add_argument("robot_file", metavar="ROBOT", help=ROBOT_HELP)
     add_urdf_args(p)
     p.add_argument("--yaml", action="store_true", help="print the robot file (SI units) instead")
     p.set_defaults(func=cmd_show)
+
+
+def register(sub):
+    """Add the core commands, in the order `kinecal --help` lists them."""
+    _register_demo(sub)
+    _register_calibrate(sub)
+    _register_evaluate(sub)
+    _register_simulate(sub)
+    _register_robots(sub)
+    _register_show(sub)

@@ -53,20 +53,19 @@ def parse_limits(text, robot, joint_unit="rad"):
 
 
 def constraints_from_args(args, robot):
-    from ..plan._plan import Constraints
+    from ..plan._constraints import Constraints
     deg = math.radians
     return Constraints(
-        # TEMPORARY ignores below: plan/_plan.py types Constraints' optional fields without None
-        limits=parse_limits(args.limits, robot, args.joint_unit) if args.limits else None,  # type: ignore[arg-type]
-        box=_floats(args.box, 6, "--box") if args.box else None,  # type: ignore[arg-type]
-        tracker=_floats(args.tracker, 3, "--tracker") if args.tracker else None,  # type: ignore[arg-type]
-        tracker_axis=(_floats(args.tracker_axis, 3, "--tracker-axis")  # type: ignore[arg-type]
+        limits=parse_limits(args.limits, robot, args.joint_unit) if args.limits else None,
+        box=_floats(args.box, 6, "--box") if args.box else None,
+        tracker=_floats(args.tracker, 3, "--tracker") if args.tracker else None,
+        tracker_axis=(_floats(args.tracker_axis, 3, "--tracker-axis")
                       if args.tracker_axis else None),
-        cone=(deg(_number(args.cone_deg, "--cone-deg", positive=True))  # type: ignore[arg-type]
+        cone=(deg(_number(args.cone_deg, "--cone-deg", positive=True))
               if args.cone_deg is not None else None),
         min_distance=_number(args.min_distance, "--min-distance"),
         max_distance=_number(args.max_distance, "--max-distance", positive=True),
-        max_incidence=(deg(_number(args.incidence_deg, "--incidence-deg", positive=True))  # type: ignore[arg-type]
+        max_incidence=(deg(_number(args.incidence_deg, "--incidence-deg", positive=True))
                        if args.incidence_deg is not None else None),
         floor_z=_number(args.floor_z, "--floor-z"), floor_frames=args.floor_frames,
         min_singular=_number(args.min_singular, "--min-singular"),
@@ -87,7 +86,9 @@ def cmd_plan(args):
     from ..calibration._errormodels import candidate_parameters
     from ..model._axes import file_joints, in_space, model_joints, resolve_joint_space
     from ..formats._io import commit_outputs
-    from ..plan._plan import plan_poses, predict_accuracy, read_joints, resolve_seed, write_joints
+    from ..formats._joints import read_joints, write_joints
+    from ..plan._plan import Search, plan_poses, resolve_seed
+    from ..plan._predict import Noise, predict_accuracy
     robot = load_robot_arg(args)
     space = resolve_joint_space(robot, args.joint_space)
 
@@ -95,6 +96,7 @@ def cmd_plan(args):
         return model_joints(robot, read_joints(path, in_space(robot, space), joint_unit=args.joint_unit), space)
     constraints = constraints_from_args(args, robot)
     sigma_p, sigma_r = _noise(args)
+    noise = Noise(sigma_p=sigma_p, sigma_r=sigma_r, orientation=args.orientation)
     fix = [s for s in (args.fix or "").split(",") if s.strip()]
     free = candidate_parameters(robot, args.model)
     if args.touch_points is not None or args.touch_places:  # touches at fixed places (cli._touch)
@@ -107,8 +109,7 @@ def cmd_plan(args):
         seed = resolve_seed(args.seed)
         with progress(f"predicting the accuracy of {len(q)} poses"):
             acc = predict_accuracy(robot, q, n_holdout=args.holdout, rng=seed, free=free, fix=fix,
-                                   sigma_p=sigma_p, sigma_r=sigma_r, orientation=args.orientation,
-                                   constraints=constraints,
+                                   noise=noise, constraints=constraints,
                                    candidates=None if args.no_bound else args.candidates)
         out = {"file": str(args.predict), "n": int(len(q)), "seed": seed,
                "n_parameters": len(acc.identified), "identified": list(acc.identified),
@@ -137,10 +138,10 @@ def cmd_plan(args):
     check_output(args.out, (args.robot, args.keep))
     keep = read_in_space(args.keep) if args.keep else None
     with progress(f"planning {args.poses} poses from {args.candidates} candidates"):
-        res = plan_poses(robot, args.poses, rng=args.seed, candidates=args.candidates, free=free,
-                         fix=fix, orientation=args.orientation, sigma_p=sigma_p, sigma_r=sigma_r,
-                         criterion=args.criterion, keep=keep, constraints=constraints,
-                         n_holdout=args.holdout, refine=not args.no_refine, bound=not args.no_bound)
+        res = plan_poses(robot, args.poses, rng=args.seed, criterion=args.criterion, keep=keep,
+                         constraints=constraints, noise=noise, free=free, fix=fix,
+                         search=Search(candidates=args.candidates, n_holdout=args.holdout,
+                                       refine=not args.no_refine, bound=not args.no_bound))
     write_joints(args.out, robot, file_joints(robot, res.q, space))  # q1..qn columns (INTERFACE.md)
     commit_outputs()
     if args.json:
@@ -154,7 +155,7 @@ def cmd_plan(args):
         print(f"{len(res.identified)} parameters; predicted held-out position error at noise "
               f"{sigma_p * 1e3:g} mm: mean {res.predicted_mean * 1e3:.4f} mm, rms "
               f"{res.predicted_rms * 1e3:.4f} mm")
-        if res.efficiency is not None:
+        if res.efficiency is not None and res.rms_floor is not None:
             print(f"efficiency {100 * res.efficiency:.1f}% ({res.criterion}) against the best any "
                   f"{len(res.q)} of the candidates could reach; none predicts an rms below "
                   f"{res.rms_floor * 1e3:.4f} mm")

@@ -16,7 +16,8 @@ import numpy as np
 from .._errors import InputError
 from ..model._model import JointType, Robot, _suggest
 from ..model._transforms import matrix_from_rotvec, rotvec_from_matrix
-from ._validate import column_numbers, magnitude_limit, measurement_warnings, warn
+from ._messages import warn
+from ._validate import column_numbers, magnitude_limit, measurement_warnings
 from ._io import read_text, write_atomic
 from ._touch import touch_columns, touch_rows
 

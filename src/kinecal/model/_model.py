@@ -20,8 +20,10 @@ import dataclasses
 import difflib
 import enum
 import fnmatch
+import functools
 import math
 from dataclasses import dataclass, field
+from typing import Any, Sequence
 
 import numpy as np
 
@@ -105,13 +107,12 @@ class Robot:
     limits: np.ndarray
     parallel: tuple = ()
     meta: dict = field(default_factory=dict)
-    _compiled: object = field(default=None, repr=False, compare=False)
     # name -> element index, the names and the angle mask, built in __post_init__ from the
     # elements (whatever is passed): a lookup per parameter stays O(1), where a search of the
     # names made showing a 5000-joint URDF (45,000 parameters) quadratic
-    _index: dict = field(default=None, repr=False, compare=False)
-    _names: tuple = field(default=None, repr=False, compare=False)
-    _angles: np.ndarray = field(default=None, repr=False, compare=False)
+    _index: Any = field(default=None, repr=False, compare=False)  # dict, once made
+    _names: Any = field(default=None, repr=False, compare=False)  # tuple of str
+    _angles: Any = field(default=None, repr=False, compare=False)  # array of bool
 
     def __post_init__(self):
         names = tuple(e.name for e in self.elements)
@@ -136,7 +137,15 @@ class Robot:
         object.__setattr__(self, "_index", index)
         object.__setattr__(self, "_names", names)
         object.__setattr__(self, "_angles", angles)
-        object.__setattr__(self, "_compiled", compile_chain(self))
+
+    @functools.cached_property
+    def _compiled(self):
+        """The chain's numeric layout (:func:`~kinecal.model._kinematics.compile_chain`), built
+        on first use (forward kinematics, a Jacobian, ``rebind``) and kept: the chain of a frozen
+        robot never changes. ``cached_property`` keeps it in the instance's ``__dict__`` (this
+        dataclass has no slots); no field is set, and a new robot (``with_params``,
+        ``dataclasses.replace``) compiles its own."""
+        return compile_chain(self)
 
     # -- parameters -----------------------------------------------------------------------
     @property
@@ -166,7 +175,7 @@ class Robot:
     def param(self, name: str) -> float:
         return self.elements[self.index(name)].value
 
-    def with_params(self, x, names=None) -> "Robot":
+    def with_params(self, x: Any, names: Sequence[str] | None = None) -> "Robot":
         """A new robot with parameters replaced.
 
         Parameters
@@ -178,7 +187,7 @@ class Robot:
         if names is None:
             if x.shape != (len(self.elements),):
                 raise InputError(f"with_params: expected {len(self.elements)} values, got shape {x.shape}")
-            idx = range(len(self.elements))
+            idx: Sequence[int] = range(len(self.elements))
         else:
             names = list(names)
             if x.shape != (len(names),):
@@ -189,9 +198,9 @@ class Robot:
         elements = list(self.elements)
         for i, v in zip(idx, x):
             elements[i] = dataclasses.replace(elements[i], value=float(v))
-        return dataclasses.replace(self, elements=tuple(elements), _compiled=None)
+        return dataclasses.replace(self, elements=tuple(elements))
 
-    def with_frame(self, prefix: str, T) -> "Robot":
+    def with_frame(self, prefix: str, T: Any) -> "Robot":
         """A new robot with its ``base`` or ``tool`` frame set to the 4x4 transform ``T``."""
         T = np.asarray(T, dtype=float)
         rpy = rpy_from_matrix(T[:3, :3])
@@ -206,13 +215,13 @@ class Robot:
         T[:3, 3] = v[:3]
         return T
 
-    def select(self, patterns) -> list:
+    def select(self, patterns: Sequence[str]) -> list:
         """Parameter names matched by group names, names or globs.
 
         Groups: ``base``, ``tool``, ``joints`` (every joint parameter), ``offsets`` (the
         joint-driven parameters), ``jointN`` (every parameter of joint N, 1-based).
         """
-        out = []
+        out: list = []
         names = self.param_names
         groups = parameter_groups(self)
         for pat in patterns:
@@ -241,7 +250,7 @@ def parameter_groups(robot: Robot) -> dict:
               "tool": [n for n in names if n.startswith("tool.")]}
     groups["joints"] = [n for n in names if not n.startswith(("base.", "tool."))]
     groups["offsets"] = [e.name for e in robot.elements if e.joint >= 0]
-    link = [None] * len(robot.elements)
+    link: list = [None] * len(robot.elements)
     j = -1
     for k, e in enumerate(robot.elements):
         if e.joint >= 0:
@@ -275,8 +284,9 @@ def _is_parallel(alpha: float, tol: float = math.radians(1.0)) -> bool:
     return abs(r) < tol
 
 
-def dh_robot(rows, convention="standard", *, name="robot", joint_types=None, limits=None,
-             base=None, tool=None, joint_names=None, meta=None) -> Robot:
+def dh_robot(rows: Sequence[Any], convention: str | Convention = "standard", *, name: str = "robot",
+             joint_types: Sequence[Any] | None = None, limits: Any = None, base: Any = None,
+             tool: Any = None, joint_names: Sequence[str] | None = None, meta: dict | None = None) -> Robot:
     """A robot from a DH table.
 
     Standard: ``A_i = Rz(theta_i + q_i) Tz(d_i) Tx(a_i) Rx(alpha_i) Ry(beta_i)``.

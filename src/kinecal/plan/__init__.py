@@ -1,7 +1,18 @@
-"""Planning: pose constraints, design algebra, accuracy prediction, joint files."""
+"""Planning: pose constraints, design algebra, accuracy prediction (and the joint files of formats)."""
+
+from typing import TYPE_CHECKING
 
 from .._lazy import lazy_exports
 
 __getattr__, __dir__, __all__ = lazy_exports(__name__, {
-    '._plan': ('Accuracy', 'Constraints', 'PlanResult', 'plan_poses', 'predict_accuracy', 'read_joints', 'write_joints', 'feasible_configurations'),
+    '._constraints': ('Constraints', 'feasible_configurations'),
+    '._predict': ('Accuracy', 'Noise', 'predict_accuracy'),
+    '._plan': ('PlanResult', 'Search', 'plan_poses'),
+    '..formats._joints': ('read_joints', 'write_joints'),  # joint files are a format; kept here too
 })
+
+if TYPE_CHECKING:  # the same names for type checkers (tests/test_public_api.py checks they agree)
+    from ._constraints import Constraints, feasible_configurations
+    from ._predict import Accuracy, Noise, predict_accuracy
+    from ._plan import PlanResult, Search, plan_poses
+    from ..formats._joints import read_joints, write_joints

@@ -19,7 +19,7 @@ from .._errors import InputError
 from ..calibration._blocks import block_residuals, blocks_for, parameter_names
 from ..calibration._identifiability import identifiability
 from ..formats._data import Measurements
-from ._plan import _information, _rank_update, _scores
+from ._design import _information, _rank_update, _scores
 
 
 @dataclass(frozen=True)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..calibration._identify import row_errors
+from ..calibration._identifiability import row_errors
 from ..model._kinematics import forward_kinematics
 from ..model._transforms import rotvec_from_matrix
 
