@@ -352,7 +352,43 @@ def cases() -> list:
         Case("output", "export --format urdf to a .yaml name", ["export", "ur5", "--format", "urdf", "--out", "out.yaml"]),
         Case("robot file", "a number of 5000 digits", rcal(), {**rf, "robot.yaml": ry("a: -0.425", "a: " + "7" * 5000)}),
     ]
+    C += _marker_cases(robot, q, header, body, robot_yaml, cal)
     return C
+
+
+def _marker_cases(robot, q, header, body, robot_yaml, cal) -> list:
+    """Several markers of one rigid body (x1..zK, issue 17): cells and columns that are wrong.
+    Marker 2 sits 5 cm from the measured point on the true robot's tool (:func:`_good_data`)."""
+    import kinecal
+    true = kinecal.random_robot(robot, SEED, base_length_sigma=5e-3, base_angle_sigma=5e-3)
+    R = kinecal.forward_kinematics(true, q)[:, :3, :3]
+    mh = header[:6] + [f"{a}{k}" for k in (1, 2) for a in "xyz"]
+    mb = [r[:6] + r[6:9] + [repr(float(v)) for v in np.array(r[6:9], dtype=float) + Ri @ [0.04, 0.0, 0.03]]
+          for r, Ri in zip(body, R)]
+
+    def cells(edit):
+        b = [list(r) for r in mb]
+        edit(b)
+        return {"data.csv": _csv(mh, b)}
+
+    def at(i, cols, values=("", "", "")):
+        def edit(b):
+            for c, v in zip(cols, values):
+                b[i][c] = v
+        return edit
+    mk = {"data.csv": _csv(mh, mb)}
+    return [
+        Case("markers", "x2, y2, z2 partly empty in a row", cal(), cells(at(4, [9, 10]))),
+        Case("markers", "a marker never seen", cal(), cells(lambda b: [at(i, [9, 10, 11])(b) for i in range(len(b))])),
+        Case("markers", "a row with no marker seen", cal(), cells(at(4, range(6, 12), [""] * 6))),
+        Case("markers", "x, y, z and x1.. in one file", cal(),
+             {"data.csv": _csv(header + mh[6:], [r + m[6:] for r, m in zip(body, mb)])}),
+        Case("markers", "x2 and z2 without y2", cal(), {"data.csv": _csv(mh[:10] + mh[11:], [r[:10] + r[11:] for r in mb])}),
+        Case("markers", "a marker of the robot file without xyz", cal("data.csv", "robot.yaml"),
+             {**mk, "robot.yaml": (robot_yaml + "markers: [{xyz: [0.05, 0, 0]}, {}]\n").encode()}),
+        Case("markers", "marker 1 not seen in some rows: calibrated on every marker", cal(),
+             cells(lambda b: [at(i, [6, 7, 8])(b) for i in range(0, len(b), 5)]), 0),
+    ]
 
 
 def _message_cases(good_b, header, body, robot_yaml, urdf, cal) -> list:

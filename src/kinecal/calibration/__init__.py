@@ -7,6 +7,7 @@ __getattr__, __dir__, __all__ = lazy_exports(__name__, {
     '._identifiability': ('Identifiability', 'identifiability', 'residuals', 'row_errors'),
     '._blocks': ('BLOCK_KINDS', 'Block', 'OrientationBlock', 'PointBlock', 'block_residuals', 'blocks_for',
                  'parameter_names'),
+    '._markers': ('MarkerBlock',),
     '._evaluate': ('cross_validate', 'evaluate', 'split_holdout'),
     '._prediction': ('predicted_position_std', 'predicted_workspace_error'),
     '._errormodels': ('candidate_parameters', 'dh_from_chain', 'select_by_press'),

@@ -26,72 +26,8 @@ import numpy as np
 from ..model._kinematics import forward_kinematics, identification_jacobian
 from ..model._model import Robot
 from ..model._transforms import left_jacobian_inverse, rotvec_from_matrix
-
-ALL_ROWS = slice(None)
-
-
-class Block:
-    """One kind of measurement: what a subclass provides.
-
-    Attributes
-    ----------
-    kind : str, what the residuals measure, for messages and the report ("position")
-    unit : ``"m"`` or ``"rad"``, the unit of the unweighted errors
-    dim : int, residuals per row
-    orientation : bool, whether :meth:`errors` reads the orientation rows of the
-        identification Jacobian
-    names : tuple of str, the block's own unknowns (none for a measured point)
-    """
-
-    kind: str = "measurement"
-    unit: str = "m"
-    dim: int = 3
-    orientation: bool = False
-    names: tuple = ()
-
-    def rows(self, data: Any) -> slice | np.ndarray:
-        """The rows of ``data`` the block covers: a slice or indices, in order."""
-        return ALL_ROWS
-
-    def sigma(self, data: Any) -> np.ndarray:
-        """The standard deviation of each covered row's errors, shape (n,)."""
-        raise NotImplementedError
-
-    def start(self, robot: Robot, data: Any) -> np.ndarray:
-        """Starting values of the block's own unknowns, shape (len(names),)."""
-        return np.zeros(len(self.names))
-
-    def unseen(self, robot: Robot) -> dict:
-        """Robot parameters this kind of measurement cannot see, whatever the poses: name ->
-        why (a touch probe's data carry no measurement frame, say)."""
-        return {}
-
-    def errors(self, data: Any, T: np.ndarray, J: np.ndarray | None, own: np.ndarray,
-               jacobian: bool = True) -> tuple:
-        """Unweighted errors at the covered rows and their derivatives.
-
-        Parameters
-        ----------
-        data : the measurements (all rows; the block reads its own)
-        T : array, shape (M, 4, 4), the model's measured frame at every row of ``data``
-        J : array, shape (M, 6, c) (or (M, 3, c) where no block reads orientation), the
-            identification Jacobian's requested columns at every row, or None
-        own : array, shape (len(names),), the block's own unknowns
-
-        Returns
-        -------
-        e : array, shape (n, dim)
-        de_dx : array, shape (n, dim, c), or None without ``J``
-        de_du : array, shape (n, dim, len(names)), or None without ``jacobian``
-        """
-        raise NotImplementedError
-
-
-def _mask_rows(mask):
-    """A boolean row mask as what :meth:`Block.rows` returns: every row as a slice (views,
-    no copies), else the indices."""
-    return ALL_ROWS if mask.all() else np.flatnonzero(mask)
-
+from ._blockbase import ALL_ROWS, Block, _mask_rows  # noqa: F401  (Block is part of this module's API)
+from ._markers import MarkerBlock
 
 class PointBlock(Block):
     """The measured point (marker 1): ``e = p_model(q) - p_measured`` (m), on the rows that
@@ -142,12 +78,15 @@ class OrientationBlock(Block):
 
 # The kinds calibration knows, in the order their residuals are stacked: a class whose
 # ``present(data)`` (default: always) says the data have such rows is made a block.
-BLOCK_KINDS: list = [PointBlock, OrientationBlock]
+# A kind with a ``for_data(data)`` class method gives several blocks (one per marker).
+BLOCK_KINDS: list = [PointBlock, OrientationBlock, MarkerBlock]
 
 
 def blocks_for(data: Any) -> tuple:
-    """The residual blocks of ``data``: one per kind of measurement it holds."""
-    return tuple(k() for k in BLOCK_KINDS if getattr(k, "present", lambda d: True)(data))
+    """The residual blocks of ``data``: one per kind of measurement it holds (one per marker
+    for :class:`MarkerBlock`)."""
+    return tuple(b for k in BLOCK_KINDS if getattr(k, "present", lambda d: True)(data)
+                 for b in (k.for_data(data) if hasattr(k, "for_data") else (k(),)))
 
 
 def n_rows(block: Block, data: Any) -> int:

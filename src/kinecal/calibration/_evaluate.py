@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from ._blocks import blocks_for
 from ._identify import calibrate, row_errors
+from ._markers import MarkerBlock, marker_errors
 from ..formats._validate import check_finite_errors
 from .._progress import report
 from .._errors import InputError
@@ -16,17 +18,34 @@ def evaluate(robot, data) -> dict:
     Returns
     -------
     dict with n, mean_mm, rms_mm, max_mm (and mean_deg, max_deg with orientation), and
-    ``errors_m`` / ``errors_rad`` per row (arrays)
+    ``errors_m`` / ``errors_rad`` per row (arrays); the position figures are those of the
+    measured point (marker 1, on the rows that saw it; ``errors_m`` NaN elsewhere). With
+    markers 2..K, ``markers``: one dict per marker with ``marker`` (k), ``n``, ``mean_mm``,
+    ``rms_mm``, ``max_mm`` and ``offset`` (where its place came from, ``"robot"`` or
+    ``"closed form from these data"``)
     """
-    pos, ang = row_errors(robot, data)
-    check_finite_errors(robot, data, pos)  # never `mean inf`
-    out = _error_stats(pos)
+    pos, ang = point_errors(robot, data)
+    seen = np.asarray(data.has_position)
+    check_finite_errors(robot, data.subset(seen), pos[seen])  # never `mean inf`
+    out = _error_stats(pos[seen])
     if np.any(np.isfinite(ang)):
         out["mean_deg"] = float(np.degrees(np.nanmean(ang)))
         out["max_deg"] = float(np.degrees(np.nanmax(ang)))
+    others = marker_errors(robot, data)
+    if others:
+        out["markers"] = [{"marker": m["marker"], **_error_stats(m["errors_m"]), "offset": m["offset"]}
+                          for m in others]
     out["errors_m"] = pos
     out["errors_rad"] = ang
     return out
+
+
+def point_errors(robot, data) -> tuple:
+    """Per row, the measured point's (marker 1's) distance error (m, NaN where the row did
+    not see it) and the orientation's angle (rad, NaN where not measured): markers 2..K,
+    whose places a model may not carry, are :func:`marker_errors`' business."""
+    pos, ang = row_errors(robot, data, [b for b in blocks_for(data) if not isinstance(b, MarkerBlock)])
+    return np.where(data.has_position, pos, np.nan), ang
 
 
 def split_holdout(n, fraction, rng=None):
@@ -59,6 +78,7 @@ def cross_validate(robot, data, k=5, rng=None, flagged=(), **kwargs) -> dict:
     good = np.ones(n, bool)
     good[np.asarray(flagged, dtype=int)] = False
     folds = np.array_split(rng.permutation(n), k)
+    seen = np.asarray(data.has_position)  # the rows whose marker 1 gives the accuracy figure
     errs = np.empty(n)
     out = []
     for i, f in enumerate(folds):
@@ -66,9 +86,9 @@ def cross_validate(robot, data, k=5, rng=None, flagged=(), **kwargs) -> dict:
         f = np.sort(f)
         train = np.setdiff1d(np.arange(n), f)
         res = calibrate(robot, data.subset(train), **kwargs)
-        errs[f], _ = row_errors(res.robot, data.subset(f))
-        out.append(_error_stats(errs[f[good[f]]]))
-    return {"k": k, "folds": out, **_error_stats(errs[good]), "all": _error_stats(errs),
+        errs[f], _ = point_errors(res.robot, data.subset(f))
+        out.append(_error_stats(errs[f[good[f] & seen[f]]]))
+    return {"k": k, "folds": out, **_error_stats(errs[good & seen]), "all": _error_stats(errs[seen]),
             "flagged": int(n - good.sum())}
 
 

@@ -352,6 +352,7 @@ def cmd_calibrate(args):
     from ..calibration._errormodels import candidate_parameters
     from ..calibration._evaluate import cross_validate, split_holdout
     from ..calibration._identify import calibrate
+    from ..calibration._markers import fitted_markers, marker_table
     from ..formats._io import commit_outputs, write_atomic
     from ..formats._robotfile import robot_file_text
     from ..calibration._trust import verdict
@@ -394,7 +395,10 @@ def cmd_calibrate(args):
                   drop_outliers=args.drop_outliers)
     with progress(f"calibrating: {len(fit)} rows, {len(kwargs['free'])} candidate parameters"):
         res = calibrate(robot, fit, **kwargs)
+    calibrated = fitted_markers(res.robot, res.block_params, fit)  # with the fitted markers 2..K
     summary = res.summary()
+    if calibrated.markers:
+        summary["markers"] = marker_table(res.block_params, res.block_std_errors)
     summary["outliers"] = [int(fit_idx[i]) for i in res.outliers]  # rows of the whole file
     summary["data"] = str(args.data)
     summary["robot"] = str(args.robot)
@@ -403,7 +407,7 @@ def cmd_calibrate(args):
     if seed is not None:
         summary["seed"] = seed
     if held is not None:
-        summary.update(holdout_errors(robot, res.robot, held))
+        summary.update(holdout_errors(robot, calibrated, held))
         summary["holdout_fraction"] = args.holdout
         summary["holdout_rows"] = [int(i) for i in ho_idx]
     cv = None
@@ -423,13 +427,16 @@ def cmd_calibrate(args):
     for k in ("holdout_n", "holdout_mean_mm", "holdout_max_mm", "seed"):
         if k in summary:
             calib[k] = summary[k]
-    robot_text = robot_file_text(res.robot, args.out, calibration=_jsonable(calib))  # fails before any write
+    robot_text = robot_file_text(calibrated, args.out, calibration=_jsonable(calib))  # fails before any write
     if args.report:
         from ..report._report import write_report
         with progress("writing the report"):
             write_report(args.report, res, holdout=held, data=fit, provenance=prov, cv=cv)
     write_atomic(args.out, robot_text)
     commit_outputs()  # the robot and the report together
+    if calibrated.markers and Path(args.out).suffix.lower() == ".urdf":
+        warn(f"{args.out}: a URDF has no place for markers 2..K: their fitted places are in the output "
+             "above (write a .yaml to keep them)")
     for w in res.warnings:
         warn(_rows_of_file(w, fit_idx))
     if args.json:
@@ -450,7 +457,13 @@ def calibration_text(args, robot, fit, res, summary, cv=None) -> str:
         out.append(f"start: {res.registration}")
     out += [f"identified {len(res.identified)} of {len(robot.param_names)} parameters "
             f"(rank {res.rank}, condition number {res.condition_number:.3g} of the scaled Jacobian)", "",
-            parameter_table(res), "", "held at their given values (not estimated):", held_table(res), ""]
+            parameter_table(res), ""]
+    if s.get("markers"):
+        out += ["markers 2..K in the tool frame (the measured body's layout; with the tool frame, its full pose):",
+                format_table(["marker", "x mm", "y mm", "z mm", "std error mm"],
+                             [[m["marker"], *(f"{v:.4f}" for v in m["xyz_mm"]),
+                               " ".join(f"{v:.4f}" for v in m["std_mm"])] for m in s["markers"]], left=0), ""]
+    out += ["held at their given values (not estimated):", held_table(res), ""]
     used = res.used_rows if res.used_rows is not None else slice(None)
     n = len(res.errors_after[used])
     out.append(_error_line(f"fit rows ({n}), before", res.errors_before[used]))
@@ -486,7 +499,8 @@ def cmd_evaluate(args):
     if args.worst is not None and args.worst < 1:
         from .._errors import InputError
         raise InputError(f"--worst {args.worst}: must be at least 1")
-    worst = [int(i) for i in np.argsort(-errors, kind="stable")[:args.worst or 0]]
+    seen = np.flatnonzero(np.isfinite(errors))  # the rows that saw marker 1
+    worst = [int(i) for i in seen[np.argsort(-errors[seen], kind="stable")][:args.worst or 0]]
     if worst:
         out["worst"] = [{"row": i, "line": int(data.rows[i]) + 1, "error_mm": float(errors[i] * 1e3),
                          **({"error_deg": float(np.degrees(angles[i]))} if np.isfinite(angles[i]) else {})}
@@ -498,6 +512,10 @@ def cmd_evaluate(args):
     rows = [["position", "mm", f"{out['mean_mm']:.4f}", f"{out['rms_mm']:.4f}", f"{out['max_mm']:.4f}"]]
     if "mean_deg" in out:
         rows.append(["orientation", "deg", f"{out['mean_deg']:.4f}", "", f"{out['max_deg']:.4f}"])
+    if "markers" in out:  # marker 1 is the position row; markers 2..K below it
+        rows[0][0] = f"position (marker 1, {out['n']} rows)"
+        rows += [[f"marker {m['marker']} ({m['n']} rows{'' if m['offset'] == 'robot' else ', place from these data'})",
+                  "mm", f"{m['mean_mm']:.4f}", f"{m['rms_mm']:.4f}", f"{m['max_mm']:.4f}"] for m in out["markers"]]
     print(format_table(["error", "unit", "mean", "rms", "max"], rows, left=2))
     if worst:
         print(f"\nthe {len(worst)} largest position errors:")
@@ -505,7 +523,7 @@ def cmd_evaluate(args):
                            [[w["row"], w["line"], _num(w["error_mm"]), _num(w.get("error_deg"))]
                             for w in out["worst"]], left=0))
     else:
-        i = int(errors.argmax())
+        i = int(np.nanargmax(errors))
         print(f"largest position error at row {i} (0-based, file line {int(data.rows[i]) + 1})")
     return 0
 
@@ -517,9 +535,15 @@ def cmd_simulate(args):
     from ..formats._io import commit_outputs, write_atomic
     from ..formats._robotfile import dict_from_robot, robot_file_text
     from ..calibration._simulate import random_configurations, random_robot, simulate_measurements
+    from ..calibration._markers import add_markers
 
     if args.poses is not None and args.poses < 1:
         raise InputError(f"--poses {args.poses}: must be at least 1")
+    if args.markers < 1:
+        raise InputError(f"--markers {args.markers}: must be at least 1")
+    if not 0 <= args.marker_dropout < 1:
+        raise InputError(f"--marker-dropout {args.marker_dropout}: must be at least 0 and below 1")
+    _check_positive(args.marker_size_mm, "--marker-size-mm")
     for v, flag in ((args.noise_mm, "--noise-mm"), (args.noise_deg, "--noise-deg"), (args.outlier_mm, "--outlier-mm"),
                     (args.perturb_mm, "--perturb-mm"), (args.perturb_deg, "--perturb-deg")):
         if v is not None and not (math.isfinite(v) and v >= 0):
@@ -559,7 +583,11 @@ def cmd_simulate(args):
                                  angle_noise=math.radians(args.noise_deg), orientation=args.orientation,
                                  outliers=args.outliers, outlier_size=args.outlier_mm * 1e-3,
                                  source=str(args.out))
+    if args.markers > 1:
+        actual = _with_simulated_markers(actual, args.markers, args.marker_size_mm * 1e-3, rng, args.actual)
+        data = add_markers(actual, data, rng, noise=args.noise_mm * 1e-3, dropout=args.marker_dropout)
     meta = {"seed": seed, "poses": n_poses, "joints": args.joints, "noise_mm": args.noise_mm,
+            "markers": args.markers, "marker_dropout": args.marker_dropout if args.markers > 1 else None,
             "noise_deg": args.noise_deg if args.orientation else None, "orientation": args.orientation,
             "perturbation": perturbation, "units": "m, rad",
             "outliers": [int(i) for i in data.meta["outliers"]], "outlier_mm": args.outlier_mm if args.outliers else None,
@@ -578,6 +606,18 @@ def cmd_simulate(args):
           f"{f', {args.noise_deg} deg' if args.orientation else ''}); how: {meta_path}"
           + (f"; actual robot: {args.save_actual}" if args.save_actual else ""))
     return 0
+
+
+def _with_simulated_markers(actual, K, size, rng, given):
+    """The actual robot with markers 2..K: its own (``--actual``'s ``markers:``) where it has
+    K - 1 of them, else at random places (seeded)."""
+    from .._errors import InputError
+    from ..calibration._markers import random_layout
+    if len(actual.markers) >= K - 1:
+        return actual.with_markers(actual.markers[:K - 1])
+    if given and actual.markers:
+        raise InputError(f"{given}: {len(actual.markers) + 1} markers (tool and markers:), --markers asks for {K}")
+    return actual.with_markers(random_layout(K - 1, rng, size))
 
 
 # -- robots, show -------------------------------------------------------------------------------
@@ -775,6 +815,15 @@ def register(sub):
                    help="K rows (at random) get an extra error of --outlier-mm in a random direction (default 0)")
     p.add_argument("--outlier-mm", type=float, default=5.0, metavar="MM",
                    help="size of the outliers' extra error in mm (default 5)")
+    p.add_argument("--markers", type=int, default=1, metavar="K",
+                   help="K markers of one rigid body on the tool, written as x1,y1,z1 ... xK,yK,zK: marker 1 "
+                        "the tool point, 2..K at the actual robot's `markers:` or else at random places "
+                        "--marker-size-mm from it (default 1: one point, x,y,z)")
+    p.add_argument("--marker-size-mm", type=float, default=100.0, metavar="MM",
+                   help="with --markers: random markers lie between MM/2 and MM from marker 1 (default 100)")
+    p.add_argument("--marker-dropout", type=float, default=0.0, metavar="P",
+                   help="with --markers: probability that a marker is not seen in a row (an empty cell; "
+                        "every row keeps one marker at least; default 0)")
     p.add_argument("--seed", type=int, metavar="S", help="random seed (default: a fresh one, printed)")
     p.add_argument("--save-actual", metavar="FILE", help="also write the measured robot as a robot file (a URDF where FILE ends in .urdf)")
     p.set_defaults(func=cmd_simulate)

@@ -430,7 +430,7 @@ def read_measurements(path, robot, *, length_unit="m", joint_unit="rad", columns
     """
     t = _Table(path, text, robot, columns, length_unit, joint_unit)
     jcols = t.joint_cols()
-    pcols = [t.col(k) for k in ("x", "y", "z")]
+    pcols, P, seen, markers = _points(t)
     rcols = [t.col(k, required=False) for k in ("rx", "ry", "rz")]
     if any(c is not None for c in rcols) and not all(c is not None for c in rcols):
         missing = [k for k, c in zip(("rx", "ry", "rz"), rcols) if c is None]
@@ -441,7 +441,6 @@ def read_measurements(path, robot, *, length_unit="m", joint_unit="rad", columns
     _check_distinct(t, jcols + pcols + rcols + [sp_col, sr_col])
     lines = t.lines
     Q = t.joints(jcols)
-    P = np.column_stack([t.values(c, "length") for c in pcols])
     M = len(lines)
     rot = has = None
     if has_rot_cols:
@@ -465,18 +464,91 @@ def read_measurements(path, robot, *, length_unit="m", joint_unit="rad", columns
                                  f"{key} must be positive")
             sig[key] = v
     meta = {"length_unit": length_unit, "joint_unit": joint_unit, "warnings": []}
-    for w in measurement_warnings(path, robot, Q, P, lines, length_unit=length_unit, joint_unit=joint_unit,
-                                  rotvec=Rv if has_rot_cols else None):
+    _check_seen(t, seen, markers, has)
+    for w in measurement_warnings(path, robot, Q[seen], P[seen], lines[seen], length_unit=length_unit,
+                                  joint_unit=joint_unit, rotvec=Rv[seen] if has_rot_cols else None):
         warn(w, meta["warnings"])
     return Measurements(Q, P, rot, has, sig.get("sigma_p"), sig.get("sigma_r"), lines - 1, str(path),
-                        tuple(robot.joint_names), meta)
+                        tuple(robot.joint_names), meta, has_position=seen, markers=markers)
+
+
+_MARKER_RE = re.compile(r"([xyz])([1-9]\d*)")
+
+
+def _points(t):
+    """The measured points of a table: the plain ``x, y, z`` (or what ``--columns`` maps them
+    to), else the numbered markers ``x1, y1, z1 ... xK, yK, zK`` of one rigid body
+    (INTERFACE.md), an empty cell a marker not seen in that row.
+
+    Returns
+    -------
+    cols : list of int, every point column (to check that none is mapped twice)
+    position : array, shape (M, 3), marker 1 (m), NaN where not seen
+    seen : array of bool, shape (M,), marker 1 seen
+    markers : array, shape (M, K - 1, 3), markers 2..K (m), NaN where not seen
+    """
+    M = len(t.lines)
+    numbered = {}
+    for i, nm in enumerate(t.names):
+        m = _MARKER_RE.fullmatch(nm.strip().lower())
+        if m:
+            numbered.setdefault(int(m.group(2)), {})[m.group(1)] = i
+    if any(k in t.columns for k in ("x", "y", "z")) or not numbered:
+        cols = [t.col(k) for k in ("x", "y", "z")]
+        return cols, np.column_stack([t.values(c, "length") for c in cols]), np.ones(M, dtype=bool), None
+    if any(t.col(k, required=False) is not None for k in ("x", "y", "z")):
+        raise InputError(f"{t.path}: line {t.header_line}: the file mixes the point x, y, z with the "
+                         f"numbered markers {_marker_cols(min(numbered))}...: use one or the other "
+                         "(--columns x=x1,y=y1,z=z1 selects one point)")
+    K = max(numbered)
+    cols = []
+    for k in range(1, K + 1):
+        missing = [a + str(k) for a in "xyz" if a not in numbered.get(k, {})]
+        if missing:
+            raise InputError(f"{t.path}: line {t.header_line}: markers x1..z{K}: missing column "
+                             f"{', '.join(missing)} (every marker needs its x, y and z)")
+        cols += [numbered[k][a] for a in "xyz"]
+    filled = t.filled(cols).reshape(M, K, 3)
+    partial = np.argwhere(filled.any(axis=2) & ~filled.all(axis=2))
+    if len(partial):
+        i, k = partial[0]
+        raise InputError(f"{t.path}: line {t.lines[i]}: marker {k + 1}: {_marker_cols(k + 1)} must be "
+                         "given together (all three, or none for a marker not seen)")
+    seen = filled.all(axis=2)
+    never = np.flatnonzero(~seen.any(axis=0))
+    if len(never):
+        k = never[0] + 1
+        raise InputError(f"{t.path}: marker {k} ({_marker_cols(k)}) is never seen: every cell is empty")
+    pts = np.full((M, K, 3), np.nan)
+    for k in range(K):
+        for a in range(3):
+            pts[seen[:, k], k, a] = t.values(cols[3 * k + a], "length", seen[:, k])
+    return cols, pts[:, 0], seen[:, 0], pts[:, 1:]
+
+
+def _marker_cols(k):
+    return f"x{k}, y{k}, z{k}"
+
+
+def _check_seen(t, seen, markers, has_rotation):
+    """A row of markers must measure something: a marker, or else its orientation."""
+    if markers is None:
+        return
+    some = seen | np.any(np.isfinite(markers[:, :, 0]), axis=1)
+    if has_rotation is not None:
+        some |= has_rotation
+    if not some.all():
+        raise InputError(f"{t.path}: line {t.lines[np.flatnonzero(~some)[0]]}: no marker seen (every cell of "
+                         f"x1..z{markers.shape[1] + 1} empty) and no orientation: the row measures nothing")
 
 
 def write_measurements(path, data: Measurements, joint_names=None, extra=None) -> None:
-    """Write measurements as CSV in SI units (``q..., x, y, z[, rx, ry, rz]``), atomically."""
+    """Write measurements as CSV in SI units (``q..., x, y, z[, rx, ry, rz]``; with markers
+    2..K, ``x1, y1, z1 ... xK, yK, zK``, a marker not seen as empty cells), atomically."""
     names = list(joint_names or data.joint_names or [f"q{i + 1}" for i in range(data.q.shape[1])])
-    cols = names + ["x", "y", "z"]
-    blocks = [data.q, data.position]
+    K = data.n_markers
+    cols = names + (["x", "y", "z"] if K == 1 else [f"{a}{k}" for k in range(1, K + 1) for a in "xyz"])
+    blocks = [data.q, data.position if K == 1 else np.hstack([data.position, data.markers.reshape(len(data), -1)])]
     if data.n_rotation:
         cols += ["rx", "ry", "rz"]
         blocks.append(rotvec_from_matrix(data.rotation))
@@ -487,5 +559,5 @@ def write_measurements(path, data: Measurements, joint_names=None, extra=None) -
     buf = io.StringIO()
     buf.write(",".join(cols) + "\n")
     for r in table:
-        buf.write(",".join(repr(float(v)) for v in r) + "\n")
+        buf.write(",".join("" if K > 1 and v != v else repr(float(v)) for v in r) + "\n")
     write_atomic(path, buf.getvalue())

@@ -21,8 +21,8 @@ from ._io import read_text, write_atomic
 from ._export import robot_from_ur_kinematics
 from ..model._robots import builtin_name, builtin_robot, unknown_builtin_hint
 
-TOP_KEYS = ("name", "convention", "joints", "base", "tool", "calibration", "elements", "source",
-            "meta", AXES_KEY)
+TOP_KEYS = ("name", "convention", "joints", "base", "tool", "markers", "calibration", "elements",
+            "source", "meta", AXES_KEY)
 JOINT_KEYS = ("theta", "d", "a", "alpha", "beta", "type", "limits", "name")
 CHAIN_JOINT_KEYS = ("name", "type", "limits")
 ELEMENT_KEYS = ("name", "motion", "axis", "value", "joint")
@@ -82,9 +82,28 @@ def _joint_name(value, earlier, where):
     return name
 
 
+def _markers(value, where):
+    """``markers: [{xyz: [x, y, z]}, ...]`` (markers 2..K in the tool frame) as a list of
+    3-lists; InputError naming the entry and key."""
+    if value is None:
+        return []
+    if not isinstance(value, list):
+        raise InputError(f"{where}: expected a list of {{xyz: [x, y, z]}}, got {value!r}")
+    out = []
+    for i, m in enumerate(value, start=2):
+        w = f"{where}[{i - 2}] (marker {i})"
+        _check_keys(m, ("xyz",), w)
+        if "xyz" not in m:
+            raise InputError(f"{w}: missing key 'xyz'")
+        out.append(_vec(m["xyz"], 3, f"{w}.xyz"))
+    return out
+
+
 def robot_from_dict(data, source="robot file") -> Robot:
     """A robot from the parsed YAML mapping of INTERFACE.md (with its controller axes, if any)."""
     robot = _robot_from_dict(data, source)
+    if isinstance(data, dict) and data.get("markers") is not None:
+        robot = robot.with_markers(_markers(data["markers"], f"{source}: markers"))
     if data.get(AXES_KEY) is not None:
         robot = with_axis_map(robot, axis_map_from_dict(data[AXES_KEY], robot.n_joints, f"{source}: {AXES_KEY}"))
     return robot
@@ -210,6 +229,8 @@ def dict_from_robot(robot: Robot, calibration=None) -> dict:
         out["joints"] = joints
     out["base"] = _frame_dict(robot, "base")
     out["tool"] = _frame_dict(robot, "tool")
+    if robot.markers:
+        out["markers"] = [{"xyz": list(m)} for m in robot.markers]
     if axis_map(robot) is not None:
         out[AXES_KEY] = dict_from_axis_map(axis_map(robot))
     if calibration is not None:

@@ -95,6 +95,9 @@ class Robot:
     parallel : tuple of int, the DH links whose nominal axes ``z_{i-1}`` and ``z_i`` are
         parallel (Hayati's ``beta_i`` is then identified instead of ``d_i``)
     meta : dict, free provenance (source, notes)
+    markers : tuple of 3-tuples of float, markers 2..K of the measured body: their places in
+        the tool frame (m), the frame whose origin is the measured point (marker 1); ``()``
+        for one measured point
     """
 
     name: str
@@ -105,6 +108,7 @@ class Robot:
     limits: np.ndarray
     parallel: tuple = ()
     meta: dict = field(default_factory=dict)
+    markers: tuple = ()
     _compiled: object = field(default=None, repr=False, compare=False)
     # name -> element index, the names and the angle mask, built in __post_init__ from the
     # elements (whatever is passed): a lookup per parameter stays O(1), where a search of the
@@ -133,6 +137,7 @@ class Robot:
             raise InputError(f"robot {self.name!r}: parameter {bad[0]} is not finite")
         angles = np.array([e.motion is Motion.ROTATION for e in self.elements], dtype=bool)
         angles.setflags(write=False)
+        object.__setattr__(self, "markers", _marker_offsets(self.markers, self.name))
         object.__setattr__(self, "_index", index)
         object.__setattr__(self, "_names", names)
         object.__setattr__(self, "_angles", angles)
@@ -198,6 +203,10 @@ class Robot:
         vals = [T[0, 3], T[1, 3], T[2, 3], rpy[2], rpy[1], rpy[0]]
         return self.with_params(vals, [f"{prefix}.{n}" for n in FRAME_PARAMS])
 
+    def with_markers(self, offsets) -> "Robot":
+        """A new robot whose markers 2..K sit at ``offsets`` (shape (K - 1, 3), m, tool frame)."""
+        return dataclasses.replace(self, markers=_marker_offsets(offsets, self.name))
+
     def frame(self, prefix: str) -> np.ndarray:
         """The ``base`` or ``tool`` frame as a 4x4 transform."""
         v = [self.param(f"{prefix}.{n}") for n in FRAME_PARAMS]
@@ -232,6 +241,15 @@ class Robot:
                                  f"{_suggest(pat, list(names) + list(groups))}")
             out.extend(h for h in hits if h not in out)
         return out
+
+
+def _marker_offsets(value, name) -> tuple:
+    """Markers 2..K as a tuple of 3-tuples of finite floats; InputError otherwise."""
+    m = np.asarray(value if value is not None else (), dtype=float)
+    m = m.reshape(0, 3) if m.size == 0 else m
+    if m.ndim != 2 or m.shape[1] != 3 or not np.all(np.isfinite(m)):
+        raise InputError(f"robot {name!r}: markers must be finite 3-vectors (m), got shape {m.shape}")
+    return tuple(tuple(float(v) for v in row) for row in m)
 
 
 def parameter_groups(robot: Robot) -> dict:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..calibration._identify import row_errors
+from ..calibration._evaluate import point_errors
 from ..model._kinematics import forward_kinematics
 from ..model._transforms import rotvec_from_matrix
 
@@ -23,8 +23,8 @@ def pose_errors(result, holdout=None) -> dict:
            "fit_before_ang": np.asarray(result.angle_errors_before),
            "fit_after_ang": np.asarray(result.angle_errors_after)}
     if holdout is not None:
-        out["held_before"], out["held_before_ang"] = row_errors(result.nominal, holdout)
-        out["held_after"], out["held_after_ang"] = row_errors(result.robot, holdout)
+        out["held_before"], out["held_before_ang"] = point_errors(result.nominal, holdout)
+        out["held_after"], out["held_after_ang"] = point_errors(result.robot, holdout)
     else:
         for k in ("held_before", "held_after", "held_before_ang", "held_after_ang"):
             out[k] = np.zeros(0)

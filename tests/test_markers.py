@@ -1,0 +1,197 @@
+"""Several markers of one rigid body per pose (issue 17, markers): reading ``x1..zK``, the
+robot file's ``markers:``, the marker block (Jacobian against central differences, exact
+noise-free fit), ``evaluate`` per marker, ``simulate --markers`` and bad input."""
+
+import json
+
+import numpy as np
+import pytest
+
+import kinecal
+from kinecal.calibration import block_residuals, blocks_for, parameter_names
+from kinecal.calibration._markers import MarkerBlock, add_markers, random_layout
+from kinecal.cli import main
+from kinecal.formats import read_measurements
+from kinecal.formats._data import write_measurements
+from kinecal.formats._robotfile import dumps_robot, robot_from_dict, parse_yaml
+
+HEAD = "q1,q2,q3,q4,q5,q6,x1,y1,z1,x2,y2,z2,x3,y3,z3\n"
+ROW = "0.1,0.2,0.3,0.4,0.5,0.6,"
+
+
+def run(capsys, *argv):
+    rc = main([str(a) for a in argv])
+    out, err = capsys.readouterr()
+    return rc, out, err
+
+
+def marker_data(robot, n=30, K=4, seed=7, noise=0.0, dropout=0.0, size=0.1):
+    """Seeded measurements of ``robot`` carrying K - 1 random markers, and that robot."""
+    rng = np.random.default_rng(seed)
+    real = robot.with_markers(random_layout(K - 1, rng, size))
+    q = kinecal.calibration.random_configurations(robot, n, rng)
+    d = kinecal.calibration.simulate_measurements(real, q, rng, noise=noise)
+    return real, add_markers(real, d, rng, noise=noise, dropout=dropout)
+
+
+# -- reading -----------------------------------------------------------------------------------
+def test_numbered_columns_are_markers_with_empty_cells_unseen(tmp_path, ur5):
+    f = tmp_path / "m.csv"
+    f.write_text(HEAD + ROW + "1,2,3,4,5,6,7,8,9\n" + ROW + ",,,4,5,6,7,8,9\n" + ROW + "1,2,3,,,,7,8,9\n")
+    d = read_measurements(f, ur5)
+    assert d.n_markers == 3
+    assert d.has_position.tolist() == [True, False, True]
+    assert np.isnan(d.position[1]).all() and np.isnan(d.markers[2, 0]).all()
+    np.testing.assert_array_equal(d.markers[0], [[4, 5, 6], [7, 8, 9]])
+    assert [b.kind for b in blocks_for(d)] == ["position", "marker 2 position", "marker 3 position"]
+    # --columns x=x1,y=y1,z=z1 still selects one point, and mm are read as mm
+    one = read_measurements(f, ur5, columns={"x": "x3", "y": "y3", "z": "z3"}, length_unit="mm")
+    assert one.n_markers == 1 and np.allclose(one.position, [7e-3, 8e-3, 9e-3])
+
+
+def test_markers_round_trip_through_the_writer(tmp_path, ur5):
+    _, d = marker_data(ur5, n=12, dropout=0.3)
+    write_measurements(tmp_path / "w.csv", d)
+    back = read_measurements(tmp_path / "w.csv", ur5)
+    np.testing.assert_array_equal(back.has_position, d.has_position)
+    np.testing.assert_allclose(back.markers, d.markers, rtol=0, atol=0, equal_nan=True)
+
+
+@pytest.mark.parametrize("body, line, words", [
+    (HEAD + ROW + "1,2,3,4,5,,7,8,9\n", "line 2", "marker 2: x2, y2, z2 must be given together"),
+    (HEAD + ROW + "1,2,3,,,,7,8,9\n" + ROW + "1,2,3,,,,7,8,9\n", None, "marker 2 (x2, y2, z2) is never seen"),
+    (HEAD + ROW + "1,2,3,4,5,6,7,8,9\n" + ROW + ",,,,,,,,\n", "line 3", "no marker seen"),
+    ("q1,q2,q3,q4,q5,q6,x,y,z,x1,y1,z1\n" + ROW + "1,2,3,4,5,6\n", "line 1", "mixes the point x, y, z with the numbered markers"),
+    ("q1,q2,q3,q4,q5,q6,x1,y1,z1,x2,z2\n" + ROW + "1,2,3,4,5\n", "line 1", "missing column y2"),
+])
+def test_bad_marker_files_exit_2_with_the_row_and_the_reason(capsys, tmp_path, body, line, words):
+    f = tmp_path / "bad.csv"
+    f.write_text(body)
+    rc, out, err = run(capsys, "evaluate", "ur5", f)
+    assert rc == 2 and out == ""
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith(f"error: {f}") and words in lines[0], err
+    assert line is None or line in lines[0]
+
+
+def test_a_row_with_only_its_orientation_is_allowed(tmp_path, ur5):
+    f = tmp_path / "o.csv"
+    f.write_text("q1,q2,q3,q4,q5,q6,x1,y1,z1,x2,y2,z2,rx,ry,rz\n" + ROW + "1,2,3,4,5,6,0,0,0\n"
+                 + ROW + ",,,,,,0.1,0,0\n")
+    d = read_measurements(f, ur5)
+    assert d.has_position.tolist() == [True, False] and d.n_rotation == 2
+
+
+# -- robot file --------------------------------------------------------------------------------
+def test_robot_file_markers_read_write_round_trip(ur5):
+    r = ur5.with_markers([[0.05, 0.0, 0.01], [0.0, -0.04, 0.02]])
+    text = dumps_robot(r)
+    assert "markers:" in text
+    back = robot_from_dict(parse_yaml("r.yaml", text), "r.yaml")
+    assert back.markers == r.markers
+    assert robot_from_dict(parse_yaml("r.yaml", dumps_robot(ur5)), "r.yaml").markers == ()
+
+
+@pytest.mark.parametrize("markers, words", [
+    ("{xyz: [1, 2, 3]}", "markers: expected a list"),
+    ("[{xyz: [1, 2]}]", "markers[0] (marker 2).xyz: expected a list of 3 numbers"),
+    ("[{xzy: [1, 2, 3]}]", "markers[0] (marker 2): unknown key 'xzy'"),
+    ("[{xyz: [0, 0, 0]}, {}]", "markers[1] (marker 3): missing key 'xyz'"),
+    ("[{xyz: [0, 0, .nan]}]", "markers[0] (marker 2).xyz[2]"),
+])
+def test_bad_robot_file_markers_name_the_key(capsys, tmp_path, ur5, markers, words):
+    f = tmp_path / "r.yaml"
+    f.write_text(dumps_robot(ur5) + f"markers: {markers}\n")
+    rc, out, err = run(capsys, "show", f)
+    assert rc == 2 and words in err and len(err.strip().splitlines()) == 1, err
+
+
+# -- the block ---------------------------------------------------------------------------------
+def test_marker_block_jacobian_matches_central_differences(ur5):
+    real, d = marker_data(kinecal.calibration.random_robot(ur5, np.random.default_rng(2)), n=10, dropout=0.2)
+    bl = blocks_for(d)
+    assert sum(isinstance(b, MarkerBlock) for b in bl) == 3
+    own = np.concatenate([b.start(ur5, d) for b in bl if b.names]) + 1e-3
+    rs, Js = block_residuals(ur5, d, bl, own)
+    J = np.vstack(Js)
+    E = len(ur5.param_names)
+    x0 = np.concatenate([ur5.params, own])
+    h = 1e-6
+    cols = []
+    for i in range(len(x0)):
+        rr = []
+        for s in (h, -h):
+            x = x0.copy()
+            x[i] += s
+            r, _ = block_residuals(ur5.with_params(x[:E]), d, bl, x[E:], jacobian=False)
+            rr.append(np.concatenate([a.ravel() for a in r]))
+        cols.append((rr[0] - rr[1]) / (2 * h))
+    Jfd = np.column_stack(cols)
+    assert J.shape == Jfd.shape == (sum(r.size for r in rs), len(parameter_names(ur5, bl)))
+    assert np.all(np.abs(J - Jfd).max(axis=0) <= 1e-5 * (np.abs(Jfd).max(axis=0) + 1.0))
+
+
+def test_noise_free_markers_are_fitted_exactly(ur5):
+    actual = kinecal.calibration.random_robot(ur5, np.random.default_rng(11))
+    real, d = marker_data(actual, n=30, dropout=0.1)
+    res = kinecal.calibrate(ur5, d)
+    assert res.success
+    assert np.sqrt(np.mean(res.errors_after ** 2)) < 1e-9  # metres: machine precision, not noise
+    # the tool's rotation is the markers' frame: held, and said why
+    assert {"tool.roll", "tool.pitch", "tool.yaw"} <= set(res.unidentifiable)
+    assert "markers' offsets are in the tool frame" in res.unidentifiable["tool.yaw"]
+    # the fitted layout is the true one seen from the (held, nominal) tool frame: distances agree
+    fitted = np.array([[res.block_params[f"marker{k}.{a}"] for a in "xyz"] for k in (2, 3, 4)])
+    true = np.array(real.markers)
+    np.testing.assert_allclose(np.linalg.norm(fitted, axis=1), np.linalg.norm(true, axis=1), atol=1e-9)
+    np.testing.assert_allclose(fitted @ fitted.T, true @ true.T, atol=1e-9)
+
+
+def test_start_is_the_robot_files_markers_where_given(ur5):
+    real, d = marker_data(ur5, n=8)
+    b = MarkerBlock(3)
+    np.testing.assert_array_equal(b.start(real, d), real.markers[1])
+    # closed form from the rows: exact for the true model on noise-free data
+    np.testing.assert_allclose(b.start(ur5, d), real.markers[1], atol=1e-12)
+
+
+# -- commands ----------------------------------------------------------------------------------
+def test_simulate_calibrate_evaluate_with_markers(capsys, tmp_path):
+    data, cal, act = tmp_path / "m.csv", tmp_path / "cal.yaml", tmp_path / "act.yaml"
+    rc, out, err = run(capsys, "simulate", "--robot", "ur5", "--perturb-mm", "0.5", "--poses", "40",
+                       "--markers", "3", "--marker-dropout", "0.2", "--noise-mm", "0.02", "--seed", "4",
+                       "--out", data, "--save-actual", act)
+    assert rc == 0 and "seed 4" in out
+    assert data.read_text().splitlines()[0].endswith("x1,y1,z1,x2,y2,z2,x3,y3,z3")
+    assert len(kinecal.load_robot(str(act)).markers) == 2
+    rc, out, err = run(capsys, "calibrate", data, "--robot", "ur5", "--out", cal, "--json")
+    assert rc == 0
+    s = json.loads(out)
+    assert [m["marker"] for m in s["markers"]] == [2, 3]
+    fitted = kinecal.load_robot(str(cal))
+    assert len(fitted.markers) == 2  # the calibrated model carries the fitted markers
+    rc, out, err = run(capsys, "evaluate", cal, data, "--json")
+    ev = json.loads(out)
+    assert rc == 0 and [m["marker"] for m in ev["markers"]] == [2, 3]
+    assert all(m["offset"] == "robot" for m in ev["markers"])
+    # every error at the noise level (0.02 mm per axis: about 0.035 mm rms in 3-D)
+    assert ev["rms_mm"] < 0.1 and all(m["rms_mm"] < 0.1 for m in ev["markers"])
+    d = read_measurements(data, fitted)
+    assert ev["n"] == int(d.has_position.sum())  # marker 1's figures: the rows that saw it
+    rc, out, err = run(capsys, "evaluate", cal, data)
+    assert rc == 0 and "marker 3" in out
+    # a plain x,y,z file is evaluated against marker 1
+    plain = tmp_path / "plain.csv"
+    rc, *_ = run(capsys, "simulate", "--robot", act, "--poses", "10", "--seed", "1", "--noise-mm", "0",
+                 "--out", plain)
+    rc, out, err = run(capsys, "evaluate", act, plain, "--json")
+    assert rc == 0 and "markers" not in json.loads(out) and json.loads(out)["max_mm"] < 1e-6
+
+
+@pytest.mark.parametrize("argv, words", [
+    (["--markers", "0"], "--markers 0: must be at least 1"),
+    (["--markers", "3", "--marker-dropout", "1"], "--marker-dropout 1.0: must be at least 0 and below 1"),
+])
+def test_simulate_marker_options_are_checked(capsys, tmp_path, argv, words):
+    rc, out, err = run(capsys, "simulate", "--robot", "ur5", "--poses", "5", "--out", tmp_path / "s.csv", *argv)
+    assert rc == 2 and words in err and not (tmp_path / "s.csv").exists()
