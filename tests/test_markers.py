@@ -3,13 +3,16 @@ robot file's ``markers:``, the marker block (Jacobian against central difference
 noise-free fit), ``evaluate`` per marker, ``simulate --markers`` and bad input."""
 
 import json
+import warnings
+from dataclasses import replace
 
 import numpy as np
 import pytest
 
 import kinecal
-from kinecal.calibration import block_residuals, blocks_for, parameter_names
-from kinecal.calibration._markers import MarkerBlock, add_markers, random_layout
+from kinecal.calibration import block_residuals, blocks_for, candidate_parameters, parameter_names
+from kinecal.calibration._markers import MarkerBlock, add_markers, fitted_markers, random_layout
+from kinecal.calibration._trials import marker_trial
 from kinecal.cli import main
 from kinecal.formats import read_measurements
 from kinecal.formats._data import write_measurements
@@ -195,3 +198,88 @@ def test_simulate_calibrate_evaluate_with_markers(capsys, tmp_path):
 def test_simulate_marker_options_are_checked(capsys, tmp_path, argv, words):
     rc, out, err = run(capsys, "simulate", "--robot", "ur5", "--poses", "5", "--out", tmp_path / "s.csv", *argv)
     assert rc == 2 and words in err and not (tmp_path / "s.csv").exists()
+
+
+# -- accuracy, outliers, identifiability -------------------------------------------------------
+MC_SEEDS = range(100, 110)  # 10 seeded replicates (kinecal.calibration._trials.marker_trial)
+
+
+@pytest.fixture(scope="module")
+def marker_trials():
+    return [marker_trial(s) for s in MC_SEEDS]
+
+
+def _rms(trials, kind, key):
+    return float(np.sqrt(np.mean([t[kind][key] ** 2 for t in trials])))
+
+
+def test_four_markers_halve_the_held_out_tool_point_error(marker_trials):
+    # 4x the equations: about half the error of marker 1 alone (sqrt(1/4)), not just better
+    ratio = _rms(marker_trials, "all", "real_mm") / _rms(marker_trials, "one", "real_mm")
+    assert ratio < 0.65, (ratio, [t["seed"] for t in marker_trials])
+    # and never worse in any replicate
+    assert all(t["all"]["real_mm"] < t["one"]["real_mm"] for t in marker_trials)
+
+
+@pytest.mark.parametrize("kind", ["all", "one"])
+def test_marker_standard_errors_predict_the_real_error(marker_trials, kind):
+    pred_real = _rms(marker_trials, kind, "predicted_mm") / _rms(marker_trials, kind, "real_mm")
+    assert 0.75 <= pred_real <= 1.33, pred_real
+
+
+def test_a_bad_marker_reading_is_flagged_by_its_row(ur5):
+    real, d = marker_data(kinecal.calibration.random_robot(ur5, np.random.default_rng(3)), n=40, noise=2e-5)
+    mk = np.array(d.markers)
+    mk[17, 1] += [3e-3, 0.0, 0.0]  # marker 3 of row 17 is 3 mm off
+    bad = replace(d, markers=mk, sigma_p=2e-5)
+    res = kinecal.calibrate(ur5, bad)
+    assert list(res.outliers) == [17]
+
+
+@pytest.mark.parametrize("layout", [[[0, 0, 0.08]], [[0.03, 0.02, 0.01], [0.06, 0.04, 0.02]]])
+def test_markers_on_one_line_fit_but_leave_the_rotation_about_it_to_the_model(ur5, layout):
+    """One extra marker, or markers on one line through marker 1, fit their places and the
+    robot's parameters (the tool's rotation held as theirs); the body's rotation about the
+    line is what they cannot measure: a rotation of the measured frame about that line moves
+    no marker."""
+    rng = np.random.default_rng(8)
+    actual = kinecal.calibration.random_robot(ur5, rng).with_markers(layout)
+    q = kinecal.calibration.random_configurations(ur5, 30, rng)
+    d = add_markers(actual, kinecal.calibration.simulate_measurements(actual, q, rng), rng)
+    res = kinecal.calibrate(ur5, d)
+    assert np.sqrt(np.mean(res.errors_after ** 2)) < 1e-9 and not res.block_unidentifiable
+    # the marker block's derivative by a rotation of the frame about the line is zero
+    axis = np.array(layout[0]) / np.linalg.norm(layout[0])
+    T = kinecal.forward_kinematics(actual, q)
+    J = np.zeros((len(q), 6, 1))
+    J[:, 3:, 0] = T[:, :3, :3] @ axis  # the rotation rows: about the line, in the measurement frame
+    for b in (b for b in blocks_for(d) if isinstance(b, MarkerBlock)):
+        _, dx, _ = b.errors(d, T, J, np.array(actual.markers[b.k - 2]))
+        assert np.abs(dx).max() < 1e-15
+
+
+# -- real data: TIAGo's four markers (docs/real-data.md; benchmarks/markers.py prints the table)
+def test_tiago_four_marker_fit_is_not_worse_than_marker_one_alone(real_data):
+    """Fitted on the training session only, the joint-offsets model on all four markers
+    predicts marker 1 on the held-out day within 10 % of the same model fitted on marker 1
+    alone (measured: 4.12 against 4.23 mm; on TIAGo the markers do not halve the error, see
+    docs/real-data.md), and the held-out day's markers 2-4 at the fitted places err by mm,
+    not by the body's size."""
+    folder = real_data / "tiago-mocap"
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # the URDF's <calibration> tag; the torso 0.15 mm above its limit
+        robot = kinecal.load_robot(str(folder / "tiago_48_schunk.urdf"), tip="wrist_ft_tool_link")
+        train = read_measurements(folder / "qualisys_2021-11-30_static_postures.csv", robot)
+        held = read_measurements(folder / "qualisys_2021-11-26_static_postures.csv", robot)
+        one = read_measurements(folder / "qualisys_2021-11-30_static_postures.csv", robot,
+                                columns={"x": "x1", "y": "y1", "z": "z1"})
+        free = candidate_parameters(robot, "joint-offsets")
+        every = kinecal.calibrate(robot, train, free=free)
+        alone = kinecal.calibrate(robot, one, free=free)
+    assert train.n_markers == 4 and every.success and alone.success
+    cal = fitted_markers(every.robot, every.block_params, train)
+    assert len(cal.markers) == 3
+    ev = kinecal.evaluate(cal, held)
+    assert ev["rms_mm"] <= 1.10 * kinecal.evaluate(alone.robot, held)["rms_mm"]
+    assert [m["offset"] for m in ev["markers"]] == ["robot"] * 3
+    assert all(1.0 < m["rms_mm"] < 10.0 for m in ev["markers"])

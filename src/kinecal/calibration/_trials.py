@@ -10,7 +10,9 @@ from ._evaluate import cross_validate
 from ._identify import calibrate, identifiability
 from ..model._kinematics import forward_kinematics
 from ..formats._robotfile import load_robot
-from ._simulate import random_configurations, simulate_measurements, tracker_cell
+from ._markers import add_markers, random_layout
+from ._simulate import random_configurations, random_robot, simulate_measurements, tracker_cell
+from ..formats._data import Measurements
 
 
 def tracker_trial(seed, *, poses=120, noise=0.025e-3, outliers=0, outlier_size=3e-3, held_out=500,
@@ -140,4 +142,37 @@ def summarise_trials(trials, clean_real=None) -> dict:
         held = np.sqrt(np.mean([t["held_mm"] ** 2 for t in trials]))
         out["cv_held"] = float(np.sqrt(np.mean([t["cv_mm"] ** 2 for t in trials])) / held)
         out["cv_all_held"] = float(np.sqrt(np.mean([t["cv_all_mm"] ** 2 for t in trials])) / held)
+    return out
+
+
+# -- several markers against marker 1 alone (docs/uncertainty.md, issue 17) ----------------------
+def marker_trial(seed, *, markers=4, poses=30, noise=0.05e-3, size=0.1, held_out=300, robot="ur5"):
+    """One replicate: an arm with the default joint and frame errors of
+    :func:`~kinecal.calibration._simulate.random_robot` carrying ``markers`` markers of one
+    body (random places ``size/2 .. size`` from marker 1), measured at ``poses`` random
+    poses with ``noise`` per axis; calibrated on every marker and on marker 1's readings alone
+    (the same rows). Errors of the calibrated tool point (marker 1) against the noise-free
+    truth at ``held_out`` random poses, beside the prediction from the covariance.
+
+    Returns
+    -------
+    dict with ``seed`` and, for ``"all"`` and ``"one"``, ``real_mm`` (rms held-out error),
+    ``predicted_mm`` (:meth:`CalibrationResult.predicted_workspace` rms) and ``result``
+    """
+    rng = np.random.default_rng(seed)
+    given = load_robot(robot)
+    actual = random_robot(given, rng).with_markers(random_layout(markers - 1, rng, size))
+    q = random_configurations(given, poses, rng)
+    every = add_markers(actual, simulate_measurements(actual, q, rng, noise=noise), rng, noise=noise)
+    one = Measurements(every.q, every.position, sigma_p=every.sigma_p, source="marker 1")
+    out = {"seed": seed}
+    for name, data in (("all", every), ("one", one)):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            res = calibrate(given, data)
+            pw = res.predicted_workspace(n=held_out, seed=seed)
+        qh = random_configurations(given, held_out, rng, limits=pw.get("limits"))
+        e = np.linalg.norm(forward_kinematics(res.robot, qh)[:, :3, 3] - forward_kinematics(actual, qh)[:, :3, 3],
+                           axis=1)
+        out[name] = {"real_mm": float(np.sqrt(np.mean(e ** 2)) * 1e3), "predicted_mm": pw["rms_mm"], "result": res}
     return out
