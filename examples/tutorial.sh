@@ -24,6 +24,14 @@ run calibrate "$DATA/joint-eef-data.csv" --robot ur5e --out "$OUT/ur5e-all-rows.
 run evaluate "$OUT/ur5e-all-rows.yaml" "$DATA/joint-eef-data.csv"
 run import-ur "$DATA/calibration.conf" --urcontrol "$DATA/urcontrol.conf" --out "$OUT/ur5e-factory.yaml"
 run evaluate "$OUT/ur5e-factory.yaml" "$DATA/joint-eef-data.csv"
+# 4b. docs/tutorial.md section 9: three markers of one rigid body on the tool (seeded), the
+#     calibrated model's full pose checked on fresh poses of the same arm
+run simulate --robot ur5 --perturb-mm 0.5 --poses 40 --markers 3 --marker-dropout 0.1 --noise-mm 0.05 \
+    --seed 17 --out "$OUT/nest.csv" --save-actual "$OUT/nest-actual.yaml"
+run calibrate "$OUT/nest.csv" --robot ur5 --out "$OUT/nest-cal.yaml"
+run simulate --robot ur5 --actual "$OUT/nest-actual.yaml" --poses 200 --markers 3 --noise-mm 0 --seed 18 \
+    --out "$OUT/nest-check.csv"
+run evaluate "$OUT/nest-cal.yaml" "$OUT/nest-check.csv"
 # 5. the README's "Next" section, its commands as written, run in the output folder (where
 #    step 3 wrote ur5e-all-rows.yaml) with D the data folder; a command the README shows
 #    refused (an `error:` line under it) must be refused with that line

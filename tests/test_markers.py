@@ -283,3 +283,18 @@ def test_tiago_four_marker_fit_is_not_worse_than_marker_one_alone(real_data):
     assert ev["rms_mm"] <= 1.10 * kinecal.evaluate(alone.robot, held)["rms_mm"]
     assert [m["offset"] for m in ev["markers"]] == ["robot"] * 3
     assert all(1.0 < m["rms_mm"] < 10.0 for m in ev["markers"])
+
+
+def test_evaluate_reports_the_bodys_orientation_from_three_markers(ur5):
+    real, d = marker_data(ur5, n=15, K=3)
+    assert kinecal.evaluate(real, d)["body_max_deg"] < 1e-9
+    turned = real.with_params([real.param("tool.yaw") + 0.01], ["tool.yaw"])  # the body 0.01 rad off
+    ev = kinecal.evaluate(turned, d)
+    assert ev["body_n"] == 15
+    assert ev["body_mean_deg"] == pytest.approx(np.degrees(0.01), rel=1e-9)
+    assert ev["max_mm"] < 1e-9  # marker 1, at the tool point, does not see the turn
+    # markers on one line through marker 1 fix no orientation: not reported
+    line = ur5.with_markers([[0, 0, 0.05], [0, 0, 0.1]])
+    _, dl = marker_data(line, n=5, K=1)
+    dl = add_markers(line, dl, np.random.default_rng(0))
+    assert "body_n" not in kinecal.evaluate(line, dl)

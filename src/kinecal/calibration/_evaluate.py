@@ -6,7 +6,7 @@ import numpy as np
 
 from ._blocks import blocks_for
 from ._identify import calibrate, row_errors
-from ._markers import MarkerBlock, marker_errors
+from ._markers import MarkerBlock, body_rotation_errors, marker_errors
 from ..formats._validate import check_finite_errors
 from .._progress import report
 from .._errors import InputError
@@ -22,7 +22,9 @@ def evaluate(robot, data) -> dict:
     measured point (marker 1, on the rows that saw it; ``errors_m`` NaN elsewhere). With
     markers 2..K, ``markers``: one dict per marker with ``marker`` (k), ``n``, ``mean_mm``,
     ``rms_mm``, ``max_mm`` and ``offset`` (where its place came from, ``"robot"`` or
-    ``"closed form from these data"``)
+    ``"closed form from these data"``), and where three markers or more not on one line were
+    seen, the measured body's orientation error ``body_n``, ``body_mean_deg``,
+    ``body_max_deg`` (:func:`~kinecal.calibration._markers.body_rotation_errors`)
     """
     pos, ang = point_errors(robot, data)
     seen = np.asarray(data.has_position)
@@ -35,6 +37,11 @@ def evaluate(robot, data) -> dict:
     if others:
         out["markers"] = [{"marker": m["marker"], **_error_stats(m["errors_m"]), "offset": m["offset"]}
                           for m in others]
+        body = body_rotation_errors(robot, data)
+        body = body[np.isfinite(body)]
+        if len(body):  # three markers or more, not on one line: the body's orientation
+            out.update(body_n=int(len(body)), body_mean_deg=float(np.degrees(body.mean())),
+                       body_max_deg=float(np.degrees(body.max())))
     out["errors_m"] = pos
     out["errors_rad"] = ang
     return out

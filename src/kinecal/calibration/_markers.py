@@ -27,7 +27,7 @@ import numpy as np
 
 from ..model._kinematics import forward_kinematics
 from ..model._model import Robot
-from ..model._transforms import skew
+from ..model._transforms import rotvec_from_matrix, skew
 from ._blockbase import Block, _mask_rows
 
 AXES = ("x", "y", "z")
@@ -196,4 +196,45 @@ def marker_table(block_params: dict, std_errors: dict) -> list:
         out.append({"marker": k, "xyz_mm": [float(block_params[n]) * 1e3 for n in names],
                     "std_mm": [float(std_errors.get(n, np.nan)) * 1e3 for n in names]})
         k += 1
+    return out
+
+
+def body_rotation_errors(robot: Robot, data: Any) -> np.ndarray:
+    """Per row, the angle (rad) of the rotation that best turns the model's markers (marker 1
+    at the tool point, 2..K at ``robot.markers``, or the closed-form places where the robot
+    has none) onto the measured ones, both about their centroids (Kabsch): the measured
+    body's orientation error. NaN where fewer than three markers were seen or those seen lie
+    on one line (they fix no full orientation).
+
+    Returns
+    -------
+    array, shape (M,)
+    """
+    M = len(data)
+    out = np.full(M, np.nan)
+    if not MarkerBlock.present(data):
+        return out
+    K = data.n_markers
+    m = np.array([np.zeros(3)] + [MarkerBlock(k).start(robot, data) for k in range(2, K + 1)])
+    T = forward_kinematics(robot, data.q)
+    pred = T[:, None, :3, 3] + np.einsum("mij,kj->mki", T[:, :3, :3], m)
+    meas = np.concatenate([data.position[:, None], data.markers], axis=1)
+    w = np.isfinite(meas[:, :, 0]).astype(float)
+    rows = np.flatnonzero(w.sum(axis=1) >= 3)
+    if not len(rows):
+        return out
+    w, pred, meas = w[rows], pred[rows], np.nan_to_num(meas[rows])
+    n = w.sum(axis=1)[:, None]
+    a = pred - np.einsum("mk,mki->mi", w, pred)[:, None] / n[:, None]
+    b = meas - np.einsum("mk,mki->mi", w, meas)[:, None] / n[:, None]
+    H = np.einsum("mk,mki,mkj->mij", w, a, b)
+    U, S, Vt = np.linalg.svd(H)
+    d = np.sign(np.linalg.det(np.swapaxes(Vt, 1, 2) @ np.swapaxes(U, 1, 2)))
+    D = np.zeros((len(rows), 3, 3))
+    D[:, 0, 0] = D[:, 1, 1] = 1.0
+    D[:, 2, 2] = np.where(d == 0, 1.0, d)
+    R = np.swapaxes(Vt, 1, 2) @ D @ np.swapaxes(U, 1, 2)
+    angle = np.linalg.norm(rotvec_from_matrix(R), axis=1)  # exact near 0, where arccos is not
+    flat = S[:, 1] <= 1e-6 * np.maximum(S[:, 0], 1e-300)  # the seen markers on one line
+    out[rows] = np.where(flat, np.nan, angle)
     return out

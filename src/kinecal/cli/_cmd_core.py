@@ -516,6 +516,9 @@ def cmd_evaluate(args):
         rows[0][0] = f"position (marker 1, {out['n']} rows)"
         rows += [[f"marker {m['marker']} ({m['n']} rows{'' if m['offset'] == 'robot' else ', place from these data'})",
                   "mm", f"{m['mean_mm']:.4f}", f"{m['rms_mm']:.4f}", f"{m['max_mm']:.4f}"] for m in out["markers"]]
+        if "body_n" in out:
+            rows.append([f"body orientation (markers, {out['body_n']} rows)", "deg", f"{out['body_mean_deg']:.4f}", "",
+                         f"{out['body_max_deg']:.4f}"])
     print(format_table(["error", "unit", "mean", "rms", "max"], rows, left=2))
     if worst:
         print(f"\nthe {len(worst)} largest position errors:")
