@@ -465,8 +465,9 @@ def read_measurements(path, robot, *, length_unit="m", joint_unit="rad", columns
             sig[key] = v
     meta = {"length_unit": length_unit, "joint_unit": joint_unit, "warnings": []}
     _check_seen(t, seen, markers, has)
-    for w in measurement_warnings(path, robot, Q[seen], P[seen], lines[seen], length_unit=length_unit,
-                                  joint_unit=joint_unit, rotvec=Rv[seen] if has_rot_cols else None):
+    at = slice(None) if seen.all() else seen  # the rows that saw marker 1 (views, no copies, for all)
+    for w in measurement_warnings(path, robot, Q[at], P[at], lines[at], length_unit=length_unit,
+                                  joint_unit=joint_unit, rotvec=Rv[at] if has_rot_cols else None):
         warn(w, meta["warnings"])
     return Measurements(Q, P, rot, has, sig.get("sigma_p"), sig.get("sigma_r"), lines - 1, str(path),
                         tuple(robot.joint_names), meta, has_position=seen, markers=markers)
