@@ -10,6 +10,7 @@ __getattr__, __dir__, __all__ = lazy_exports(__name__, {
     '._identifiability': ('ILL_CONDITIONED', 'Identifiability', 'identifiability', 'residuals', 'row_errors'),
     '._blocks': ('BLOCK_KINDS', 'Block', 'OrientationBlock', 'PointBlock', 'block_residuals', 'blocks_for',
                  'parameter_names'),
+    '._markers': ('MarkerBlock',),
     '._evaluate': ('cross_validate', 'evaluate', 'split_holdout'),
     '._prediction': ('predicted_position_std', 'predicted_workspace_error'),
     '._errormodels': ('candidate_parameters', 'dh_from_chain', 'select_by_press'),
@@ -26,6 +27,7 @@ if TYPE_CHECKING:  # the same names for type checkers (tests/test_public_api.py 
                                    row_errors)
     from ._blocks import (BLOCK_KINDS, Block, OrientationBlock, PointBlock, block_residuals,
                           blocks_for, parameter_names)
+    from ._markers import MarkerBlock
     from ._evaluate import cross_validate, evaluate, split_holdout
     from ._prediction import predicted_position_std, predicted_workspace_error
     from ._errormodels import candidate_parameters, dh_from_chain, select_by_press

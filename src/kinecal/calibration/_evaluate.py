@@ -7,9 +7,10 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ._blocks import blocks_for, own_names
+from ._blocks import blocks_for, own_names, own_start
 from ._identifiability import row_errors
 from ._identify import calibrate
+from ._markers import MarkerBlock, body_rotation_errors, marker_errors
 from ..formats._validate import check_finite_errors
 from .._progress import report
 from .._errors import InputError
@@ -33,14 +34,33 @@ def evaluate(robot: Robot, data: Measurements, blocks: Sequence[Block] | None = 
     Returns
     -------
     dict with n, mean_mm, rms_mm, max_mm (and mean_deg, max_deg with orientation), and
-    ``errors_m`` / ``errors_rad`` per row (arrays)
+    ``errors_m`` / ``errors_rad`` per row (arrays); the position figures are those of the
+    tool point (marker 1 on the rows that saw it, a touch against its place or plane;
+    ``errors_m`` NaN elsewhere: :func:`point_errors`). With
+    markers 2..K, ``markers``: one dict per marker with ``marker`` (k), ``n``, ``mean_mm``,
+    ``rms_mm``, ``max_mm`` and ``offset`` (where its place came from, ``"robot"`` or
+    ``"closed form from these data"``), and where three markers or more not on one line were
+    seen, the measured body's orientation error ``body_n``, ``body_mean_deg``,
+    ``body_max_deg`` (:func:`~kinecal.calibration._markers.body_rotation_errors`)
     """
-    pos, ang = row_errors(robot, data, blocks, own)
-    check_finite_errors(robot, data, pos)  # never `mean inf`
-    out = _error_stats(pos)
+    blocks = blocks_for(data) if blocks is None else blocks
+    own = own_start(robot, data, blocks) if own is None else own
+    pos, ang = point_errors(robot, data, blocks, own)
+    seen = covered(data, blocks)
+    check_finite_errors(robot, data.subset(seen), pos[seen])  # never `mean inf`
+    out = _error_stats(pos[seen])
     if np.any(np.isfinite(ang)):
         out["mean_deg"] = float(np.degrees(np.nanmean(ang)))
         out["max_deg"] = float(np.degrees(np.nanmax(ang)))
+    others = marker_errors(robot, data)
+    if others:
+        out["markers"] = [{"marker": m["marker"], **_error_stats(m["errors_m"]), "offset": m["offset"]}
+                          for m in others]
+        body = body_rotation_errors(robot, data)
+        body = body[np.isfinite(body)]
+        if len(body):  # three markers or more, not on one line: the body's orientation
+            out.update(body_n=int(len(body)), body_mean_deg=float(np.degrees(body.mean())),
+                       body_max_deg=float(np.degrees(body.max())))
     out["errors_m"] = pos
     out["errors_rad"] = ang
     return out
@@ -50,6 +70,34 @@ def fitted_own(result: CalibrationResult, blocks: Sequence[Block]) -> np.ndarray
     """The own unknowns a calibration with ``blocks`` estimated, in the blocks' order: what
     judges rows it did not fit (a held-out touch against the fitted place)."""
     return np.array([result.block_params[n] for n in own_names(blocks)])
+
+
+def point_errors(robot: Robot, data: Measurements, blocks: Sequence[Block] | None = None,
+                 own: np.ndarray | None = None) -> tuple:
+    """Per row, the tool point's distance error (m: the measured point, marker 1; a touch
+    against its place or plane; NaN where a row has none) and the orientation's angle (rad,
+    NaN where not measured): markers 2..K, whose places a model may not carry, are
+    :func:`marker_errors`' business. ``blocks``, ``own``: as :func:`evaluate`'s."""
+    blocks = blocks_for(data) if blocks is None else blocks
+    own = own_start(robot, data, blocks) if own is None else np.asarray(own, dtype=float)
+    keep, parts, off = [], [], 0
+    for b in blocks:
+        if not isinstance(b, MarkerBlock):
+            keep.append(b)
+            parts.append(own[off:off + len(b.names)])
+        off += len(b.names)
+    pos, ang = row_errors(robot, data, keep, np.concatenate(parts) if parts else np.zeros(0))
+    return np.where(covered(data, keep), pos, np.nan), ang
+
+
+def covered(data: Measurements, blocks: Sequence[Block]) -> np.ndarray:
+    """Shape (M,): the rows a length block other than a marker's covers (the measured point's,
+    a touch's): those the position figures are about."""
+    m = np.zeros(len(data), dtype=bool)
+    for b in blocks:
+        if b.unit == "m" and not isinstance(b, MarkerBlock):
+            m[b.rows(data)] = True
+    return m
 
 
 def split_holdout(n: int, fraction: float,
@@ -84,6 +132,7 @@ def cross_validate(robot: Robot, data: Measurements, k: int = 5, rng: np.random.
     good = np.ones(n, bool)
     good[np.asarray(flagged, dtype=int)] = False
     folds = np.array_split(rng.permutation(n), k)
+    seen = covered(data, blocks_for(data))  # the rows whose tool point gives the accuracy figure
     errs = np.empty(n)
     out = []
     for i, f in enumerate(folds):
@@ -92,9 +141,9 @@ def cross_validate(robot: Robot, data: Measurements, k: int = 5, rng: np.random.
         train = np.setdiff1d(np.arange(n), f)
         blocks = blocks_for(data.subset(train))  # the fold's places / planes judge its held-out touches
         res = calibrate(robot, data.subset(train), blocks=blocks, **kwargs)
-        errs[f], _ = row_errors(res.robot, data.subset(f), blocks, fitted_own(res, blocks))
-        out.append(_error_stats(errs[f[good[f]]]))
-    return {"k": k, "folds": out, **_error_stats(errs[good]), "all": _error_stats(errs),
+        errs[f], _ = point_errors(res.robot, data.subset(f), blocks, fitted_own(res, blocks))
+        out.append(_error_stats(errs[f[good[f] & seen[f]]]))
+    return {"k": k, "folds": out, **_error_stats(errs[good & seen]), "all": _error_stats(errs[seen]),
             "flagged": int(n - good.sum())}
 
 

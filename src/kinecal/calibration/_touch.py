@@ -95,8 +95,8 @@ class _TouchBlock(Block):
             self.names = self._own_names()
 
     @classmethod
-    def for_data(cls, data):
-        return cls(data.labels.get(cls.label_kind, ()), data.meta.get("artifact"))
+    def for_data(cls, data) -> tuple:
+        return (cls(data.labels.get(cls.label_kind, ()), data.meta.get("artifact")),)
 
     @classmethod
     def present(cls, data) -> bool:

@@ -27,19 +27,24 @@ def own_unit(name):
     return ("mm", 1e3) if name.endswith((".x", ".y", ".z", ".offset")) else ("deg", 180.0 / math.pi)
 
 
+def _estimated(res) -> dict:
+    """The blocks' own unknowns but the markers' places (their own table: ``marker_table``)."""
+    return {n: v for n, v in res.block_params.items() if not n.startswith("marker")}
+
+
 def own_summary(res) -> dict:
     """The blocks' own unknowns, JSON-ready (SI: m, rad), with their standard errors."""
     return {n: {"value": float(v), **({"std_error": float(res.block_std_errors[n])}
                                       if n in res.block_std_errors else {})}
-            for n, v in res.block_params.items()}
+            for n, v in _estimated(res).items()}
 
 
 def own_table(res) -> str:
     """The estimated places, planes or artifact placement (mm, deg), or '' where none."""
-    if not res.block_params:
+    if not _estimated(res):
         return ""
     rows = []
-    for n, v in res.block_params.items():
+    for n, v in _estimated(res).items():
         unit, f = own_unit(n)
         se = res.block_std_errors.get(n)
         rows.append([n, f"{v * f:.4f}", "" if se is None else f"{se * f:.4f}", unit,

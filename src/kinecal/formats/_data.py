@@ -444,7 +444,10 @@ def read_measurements(path: str | os.PathLike, robot: Robot, *, length_unit: str
     t = _Table(path, text, robot, columns, length_unit, joint_unit)
     jcols = t.joint_cols()
     touch = touch_columns(t)  # point / plane label columns (formats._touch)
-    pcols = [t.col(k, required=not touch) for k in ("x", "y", "z")]
+    if touch:  # touches: no point columns needed, nor markers
+        pcols = [t.col(k, required=False) for k in ("x", "y", "z")]
+    else:
+        pcols, P, seen, markers = _points(t)
     rcols = [t.col(k, required=False) for k in ("rx", "ry", "rz")]
     if any(c is not None for c in rcols) and not all(c is not None for c in rcols):
         missing = [k for k, c in zip(("rx", "ry", "rz"), rcols) if c is None]
@@ -455,8 +458,11 @@ def read_measurements(path: str | os.PathLike, robot: Robot, *, length_unit: str
     _check_distinct(t, jcols + pcols + rcols + [sp_col, sr_col] + list(touch.values()))
     lines = t.lines
     Q = t.joints(jcols)
-    P, touched = (touch_rows(t, pcols, touch) if touch else
-                  (np.column_stack([t.values(c, "length") for c in pcols]), {}))
+    if touch:
+        P, touched = touch_rows(t, pcols, touch)
+        seen, markers = touched["has_position"], None
+    else:
+        touched = {"has_position": seen}
     M = len(lines)
     rot = has = None
     if has_rot_cols:
@@ -480,20 +486,97 @@ def read_measurements(path: str | os.PathLike, robot: Robot, *, length_unit: str
                                  f"{key} must be positive")
             sig[key] = v
     meta = {"length_unit": length_unit, "joint_unit": joint_unit, "warnings": []}
-    for w in measurement_warnings(path, robot, Q, P, lines, length_unit=length_unit, joint_unit=joint_unit,
-                                  rotvec=Rv if has_rot_cols else None):
+    if not touch:
+        _check_seen(t, seen, markers, has)
+    # the rows that saw marker 1 (views, no copies, for all); touches: every row (the checks
+    # skip the rows without a point themselves)
+    at = slice(None) if touch or seen.all() else seen
+    for w in measurement_warnings(path, robot, Q[at], P[at], lines[at], length_unit=length_unit,
+                                  joint_unit=joint_unit, rotvec=Rv[at] if has_rot_cols else None):
         warn(w, meta["warnings"])
     return Measurements(Q, P, rot, has, sig.get("sigma_p"), sig.get("sigma_r"), lines - 1, str(path),
-                        tuple(robot.joint_names), meta, **touched)
+                        tuple(robot.joint_names), meta, markers=markers, **touched)
+
+
+_MARKER_RE = re.compile(r"([xyz])([1-9]\d*)")
+
+
+def _points(t):
+    """The measured points of a table: the plain ``x, y, z`` (or what ``--columns`` maps them
+    to), else the numbered markers ``x1, y1, z1 ... xK, yK, zK`` of one rigid body
+    (INTERFACE.md), an empty cell a marker not seen in that row.
+
+    Returns
+    -------
+    cols : list of int, every point column (to check that none is mapped twice)
+    position : array, shape (M, 3), marker 1 (m), NaN where not seen
+    seen : array of bool, shape (M,), marker 1 seen
+    markers : array, shape (M, K - 1, 3), markers 2..K (m), NaN where not seen
+    """
+    M = len(t.lines)
+    numbered: dict = {}
+    for i, nm in enumerate(t.names):
+        m = _MARKER_RE.fullmatch(nm.strip().lower())
+        if m:
+            numbered.setdefault(int(m.group(2)), {})[m.group(1)] = i
+    if any(k in t.columns for k in ("x", "y", "z")) or not numbered:
+        cols = [t.col(k) for k in ("x", "y", "z")]
+        return cols, np.column_stack([t.values(c, "length") for c in cols]), np.ones(M, dtype=bool), None
+    if any(t.col(k, required=False) is not None for k in ("x", "y", "z")):
+        raise InputError(f"{t.path}: line {t.header_line}: the file mixes the point x, y, z with the "
+                         f"numbered markers {_marker_cols(min(numbered))}...: use one or the other "
+                         "(--columns x=x1,y=y1,z=z1 selects one point)")
+    K = max(numbered)
+    cols = []
+    for k in range(1, K + 1):
+        missing = [a + str(k) for a in "xyz" if a not in numbered.get(k, {})]
+        if missing:
+            raise InputError(f"{t.path}: line {t.header_line}: markers x1..z{K}: missing column "
+                             f"{', '.join(missing)} (every marker needs its x, y and z)")
+        cols += [numbered[k][a] for a in "xyz"]
+    filled = t.filled(cols).reshape(M, K, 3)
+    partial = np.argwhere(filled.any(axis=2) & ~filled.all(axis=2))
+    if len(partial):
+        i, k = partial[0]
+        raise InputError(f"{t.path}: line {t.lines[i]}: marker {k + 1}: {_marker_cols(k + 1)} must be "
+                         "given together (all three, or none for a marker not seen)")
+    seen = filled.all(axis=2)
+    never = np.flatnonzero(~seen.any(axis=0))
+    if len(never):
+        k = never[0] + 1
+        raise InputError(f"{t.path}: marker {k} ({_marker_cols(k)}) is never seen: every cell is empty")
+    pts = np.full((M, K, 3), np.nan)
+    for k in range(K):
+        for a in range(3):
+            pts[seen[:, k], k, a] = t.values(cols[3 * k + a], "length", seen[:, k])
+    return cols, pts[:, 0], seen[:, 0], pts[:, 1:]
+
+
+def _marker_cols(k):
+    return f"x{k}, y{k}, z{k}"
+
+
+def _check_seen(t, seen, markers, has_rotation):
+    """A row of markers must measure something: a marker, or else its orientation."""
+    if markers is None:
+        return
+    some = seen | np.any(np.isfinite(markers[:, :, 0]), axis=1)
+    if has_rotation is not None:
+        some |= has_rotation
+    if not some.all():
+        raise InputError(f"{t.path}: line {t.lines[np.flatnonzero(~some)[0]]}: no marker seen (every cell of "
+                         f"x1..z{markers.shape[1] + 1} empty) and no orientation: the row measures nothing")
 
 
 def write_measurements(path: str | os.PathLike, data: Measurements, joint_names: Sequence[str] | None = None,
                        extra: Mapping[str, Any] | None = None) -> None:
-    """Write measurements as CSV in SI units (``q..., x, y, z[, rx, ry, rz][, point][, plane]``),
-    atomically; a touch row's x, y, z are blank and its label is in its ``point``/``plane`` column."""
+    """Write measurements as CSV in SI units (``q..., x, y, z[, rx, ry, rz][, point][, plane]``;
+    with markers 2..K, ``x1, y1, z1 ... xK, yK, zK``), atomically; a marker not seen and a touch
+    row's x, y, z are empty cells, and a touch row's label is in its ``point``/``plane`` column."""
     names = list(joint_names or data.joint_names or [f"q{i + 1}" for i in range(data.q.shape[1])])
-    cols = names + ["x", "y", "z"]
-    blocks = [data.q, data.position]
+    K = data.n_markers
+    cols = names + (["x", "y", "z"] if K == 1 else [f"{a}{k}" for k in range(1, K + 1) for a in "xyz"])
+    blocks = [data.q, data.position if K == 1 else np.hstack([data.position, data.markers.reshape(len(data), -1)])]
     if data.n_rotation:
         cols += ["rx", "ry", "rz"]
         blocks.append(rotvec_from_matrix(data.rotation))
@@ -504,11 +587,9 @@ def write_measurements(path: str | os.PathLike, data: Measurements, joint_names:
     kinds = [k for k in ("point", "plane") if data.labels.get(k)]  # touch rows: a label, x, y, z blank
     buf = io.StringIO()
     buf.write(",".join(cols + kinds) + "\n")
-    if not kinds:  # measured points only: every cell a number
-        for r in table:
-            buf.write(",".join(repr(float(v)) for v in r) + "\n")
-    for i, r in enumerate(table if kinds else ()):
-        buf.write(",".join("" if v != v else repr(float(v)) for v in r)
+    blank = K > 1 or bool(kinds)  # NaN cells: a marker not seen, a touch row's point
+    for i, r in enumerate(table):
+        buf.write(",".join("" if blank and v != v else repr(float(v)) for v in r)
                   + "".join("," + (data.labels[k][getattr(data, k)[i]] if getattr(data, k)[i] >= 0 else "")
                             for k in kinds) + "\n")
     write_atomic(path, buf.getvalue())
