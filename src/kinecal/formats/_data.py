@@ -444,7 +444,8 @@ def read_measurements(path: str | os.PathLike, robot: Robot, *, length_unit: str
     t = _Table(path, text, robot, columns, length_unit, joint_unit)
     jcols = t.joint_cols()
     touch = touch_columns(t)  # point / plane label columns (formats._touch)
-    if touch:  # touches: no point columns needed, nor markers
+    with_markers = _numbered(t) and not any(k in t.columns for k in ("x", "y", "z"))
+    if touch and not with_markers:  # touches and measured points: no point columns needed
         pcols = [t.col(k, required=False) for k in ("x", "y", "z")]
     else:
         pcols, P, seen, markers = _points(t)
@@ -458,7 +459,11 @@ def read_measurements(path: str | os.PathLike, robot: Robot, *, length_unit: str
     _check_distinct(t, jcols + pcols + rcols + [sp_col, sr_col] + list(touch.values()))
     lines = t.lines
     Q = t.joints(jcols)
-    if touch:
+    if touch and with_markers:  # rows of markers and touch rows: the markers read above
+        touched = touch_rows(t, pcols, touch, markers=True)[1]
+        unlabelled = touched["has_position"]
+        touched["has_position"] = seen & unlabelled
+    elif touch:
         P, touched = touch_rows(t, pcols, touch)
         seen, markers = touched["has_position"], None
     else:
@@ -488,6 +493,9 @@ def read_measurements(path: str | os.PathLike, robot: Robot, *, length_unit: str
     meta = {"length_unit": length_unit, "joint_unit": joint_unit, "warnings": []}
     if not touch:
         _check_seen(t, seen, markers, has)
+    elif with_markers:  # the rows without a label
+        _check_seen(t, seen[unlabelled], markers[unlabelled],
+                    None if has is None else has[unlabelled], t.lines[unlabelled])
     # the rows that saw marker 1 (views, no copies, for all); touches: every row (the checks
     # skip the rows without a point themselves)
     at = slice(None) if touch or seen.all() else seen
@@ -499,6 +507,11 @@ def read_measurements(path: str | os.PathLike, robot: Robot, *, length_unit: str
 
 
 _MARKER_RE = re.compile(r"([xyz])([1-9]\d*)")
+
+
+def _numbered(t) -> bool:
+    """Whether the table has numbered marker columns (``x1``, ...)."""
+    return any(_MARKER_RE.fullmatch(nm.strip().lower()) for nm in t.names)
 
 
 def _points(t):
@@ -556,15 +569,17 @@ def _marker_cols(k):
     return f"x{k}, y{k}, z{k}"
 
 
-def _check_seen(t, seen, markers, has_rotation):
-    """A row of markers must measure something: a marker, or else its orientation."""
+def _check_seen(t, seen, markers, has_rotation, lines=None):
+    """A row of markers must measure something: a marker, or else its orientation (``lines``:
+    the file lines of the rows given, default every row's)."""
     if markers is None:
         return
+    lines = t.lines if lines is None else lines
     some = seen | np.any(np.isfinite(markers[:, :, 0]), axis=1)
     if has_rotation is not None:
         some |= has_rotation
     if not some.all():
-        raise InputError(f"{t.path}: line {t.lines[np.flatnonzero(~some)[0]]}: no marker seen (every cell of "
+        raise InputError(f"{t.path}: line {lines[np.flatnonzero(~some)[0]]}: no marker seen (every cell of "
                          f"x1..z{markers.shape[1] + 1} empty) and no orientation: the row measures nothing")
 
 

@@ -32,7 +32,7 @@ def touch_columns(t) -> dict:
     return {k: c for k in LABEL_KINDS if (c := t.col(k, required=False)) is not None}
 
 
-def touch_rows(t, pcols, touch) -> tuple:
+def touch_rows(t, pcols, touch, markers=False) -> tuple:
     """The measured points and the label columns of a table with ``point``/``plane`` columns.
 
     Parameters
@@ -40,6 +40,9 @@ def touch_rows(t, pcols, touch) -> tuple:
     t : the table (``formats._data._Table``)
     pcols : list of 3 column indices (``x, y, z``), or of None where the file has none
     touch : dict kind -> column index, from :func:`touch_columns`
+    markers : bool, ``pcols`` are the markers' ``x1 .. zK`` (read by ``formats._data``): the
+        rows without a label are checked and read there (a marker may be unseen), here only
+        that a labelled row leaves them blank
 
     Returns
     -------
@@ -70,6 +73,8 @@ def touch_rows(t, pcols, touch) -> tuple:
         raise InputError(f"{path}: line {lines[i]}: the row gives {what} and x, y, z values: a touch row "
                          "leaves x, y, z blank (the place is unknown), a measured row has no label")
     has = ~any_label
+    if markers:
+        return None, {"has_position": has, **_labels(path, lines, t, cells, M)}
     if len(have) < 3 and has.any():
         missing = [k for k, c in zip("xyz", pcols) if c is None]
         raise InputError(f"{path}: line {lines[np.flatnonzero(has)[0]]}: the row has no point or plane "
@@ -82,13 +87,18 @@ def touch_rows(t, pcols, touch) -> tuple:
     P = np.full((M, 3), np.nan)
     if has.any():
         P[has] = np.column_stack([t.values(c, "length", has) for c in pcols])
-    extra: dict[str, Any] = {"has_position": has, "labels": {}}
+    return P, {"has_position": has, **_labels(path, lines, t, cells, M)}
+
+
+def _labels(path, lines, t, cells, M) -> dict:
+    """The ``point``, ``plane`` and ``labels`` fields of the label cells, each label checked."""
+    extra: dict[str, Any] = {"labels": {}}
     for kind in LABEL_KINDS:
         index, names = _label_index(cells.get(kind, [""] * M))
         _check_label_rows(path, lines, t, kind, index, names)
         extra[kind] = index
         extra["labels"][kind] = names
-    return P, extra
+    return extra
 
 
 def _label_index(cells) -> tuple:
