@@ -2,7 +2,7 @@
 
     .venv/bin/python benchmarks/markers.py [--reps 10] [--no-real] [--markdown]
 
-Simulated (``kinecal.calibration._trials.marker_trial``, seeds 100, 101, ...): a UR5 with
+Simulated (``kinecal.calibration.marker_trial``, seeds 100, 101, ...): a UR5 with
 random joint and frame errors carrying four markers 50-100 mm apart, 30 random poses, 0.05 mm
 noise per axis; calibrated on every marker and on marker 1's readings alone (the same rows).
 Printed: the rms error of the calibrated tool point against the noise-free truth at 300
@@ -30,8 +30,7 @@ import numpy as np
 
 import kinecal
 from kinecal.calibration import candidate_parameters
-from kinecal.calibration._markers import fitted_markers
-from kinecal.calibration._trials import marker_trial
+from kinecal.calibration import fitted_markers, marker_trial
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import real_data  # noqa: E402  (the shared data's paths, the URDF loader and FIGAROH's figures)

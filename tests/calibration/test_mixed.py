@@ -7,7 +7,7 @@ import numpy as np
 
 import kinecal
 from kinecal.calibration import random_robot  # noqa: E402
-from kinecal.calibration._markers import add_markers, fitted_markers, random_layout
+from kinecal.calibration import add_markers, fitted_markers, random_layout
 from kinecal.compensation import simulate_touches
 from kinecal.formats import read_measurements, write_measurements
 from kinecal.calibration import random_configurations

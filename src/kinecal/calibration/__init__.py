@@ -10,14 +10,14 @@ __getattr__, __dir__, __all__ = lazy_exports(__name__, {
     '._identifiability': ('ILL_CONDITIONED', 'Identifiability', 'identifiability', 'residuals', 'row_errors'),
     '._blocks': ('BLOCK_KINDS', 'Block', 'OrientationBlock', 'PointBlock', 'block_residuals', 'blocks_for',
                  'parameter_names'),
-    '._markers': ('MarkerBlock',),
+    '._markers': ('MarkerBlock', 'add_markers', 'fitted_markers', 'random_layout'),
     '._evaluate': ('cross_validate', 'evaluate', 'split_holdout'),
     '._prediction': ('predicted_position_std', 'predicted_workspace_error'),
     '._errormodels': ('candidate_parameters', 'dh_from_chain', 'select_by_press'),
     '._touch': ('PlaneBlock', 'TouchPointBlock'),
     '._simulate': ('random_robot', 'simulate_measurements'),
     '..model._kinematics': ('random_configurations',),
-    '._trials': ('summarise_trials', 'tracker_trial', 'uncertainty_trial'),
+    '._trials': ('marker_trial', 'summarise_trials', 'tracker_trial', 'uncertainty_trial'),
     '._trust': ('format_verdict', 'verdict'),
 })
 
@@ -27,12 +27,12 @@ if TYPE_CHECKING:  # the same names for type checkers (tests/test_public_api.py 
                                    row_errors)
     from ._blocks import (BLOCK_KINDS, Block, OrientationBlock, PointBlock, block_residuals,
                           blocks_for, parameter_names)
-    from ._markers import MarkerBlock
+    from ._markers import MarkerBlock, add_markers, fitted_markers, random_layout
     from ._evaluate import cross_validate, evaluate, split_holdout
     from ._prediction import predicted_position_std, predicted_workspace_error
     from ._errormodels import candidate_parameters, dh_from_chain, select_by_press
     from ._touch import PlaneBlock, TouchPointBlock
     from ._simulate import random_robot, simulate_measurements
     from ..model._kinematics import random_configurations
-    from ._trials import summarise_trials, tracker_trial, uncertainty_trial
+    from ._trials import marker_trial, summarise_trials, tracker_trial, uncertainty_trial
     from ._trust import format_verdict, verdict

@@ -157,7 +157,7 @@ def marker_errors(robot: Robot, data: Any) -> list:
     return out
 
 
-def random_layout(n: int, rng=None, size: float = 0.1) -> np.ndarray:
+def random_layout(n: int, rng: np.random.Generator | int | None = None, size: float = 0.1) -> np.ndarray:
     """``n`` marker places in the tool frame (m), shape (n, 3): random directions at distances
     between ``size / 2`` and ``size`` from marker 1 (a reflector cluster on the tool)."""
     rng = np.random.default_rng(rng)
@@ -166,7 +166,8 @@ def random_layout(n: int, rng=None, size: float = 0.1) -> np.ndarray:
     return d * rng.uniform(size / 2, size, (n, 1))
 
 
-def add_markers(robot: Robot, data: Any, rng=None, *, noise: float = 0.0, dropout: float = 0.0) -> Any:
+def add_markers(robot: Robot, data: Any, rng: np.random.Generator | int | None = None, *, noise: float = 0.0,
+                dropout: float = 0.0) -> Any:
     """``data`` (of ``robot``, marker 1 as measured) with markers 2..K at ``robot.markers``
     measured too: Gaussian ``noise`` per axis (m); each marker (marker 1 too) unseen in a row
     with probability ``dropout``, every row keeping at least one marker. The markers not seen

@@ -150,7 +150,8 @@ def summarise_trials(trials: Sequence[dict], clean_real: float | None = None) ->
 
 
 # -- several markers against marker 1 alone (docs/uncertainty.md, issue 17) ----------------------
-def marker_trial(seed, *, markers=4, poses=30, noise=0.05e-3, size=0.1, held_out=300, robot="ur5"):
+def marker_trial(seed: int, *, markers: int = 4, poses: int = 30, noise: float = 0.05e-3, size: float = 0.1,
+                 held_out: int = 300, robot: str = "ur5") -> dict:
     """One replicate: an arm with the default joint and frame errors of
     :func:`~kinecal.calibration._simulate.random_robot` carrying ``markers`` markers of one
     body (random places ``size/2 .. size`` from marker 1), measured at ``poses`` random
@@ -169,7 +170,7 @@ def marker_trial(seed, *, markers=4, poses=30, noise=0.05e-3, size=0.1, held_out
     q = random_configurations(given, poses, rng)
     every = add_markers(actual, simulate_measurements(actual, q, rng, noise=noise), rng, noise=noise)
     one = Measurements(every.q, every.position, sigma_p=every.sigma_p, source="marker 1")
-    out = {"seed": seed}
+    out: dict[str, Any] = {"seed": seed}
     for name, data in (("all", every), ("one", one)):
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
