@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 import kinecal
+from kinecal.calibration._trust import predicted_text
 from kinecal.calibration import PlaneBlock, TouchPointBlock, block_residuals, parameter_names
 from kinecal.calibration._touch import NO_FRAME, NO_SCALE, NO_TURN
 from kinecal.cli._cli import main
@@ -124,6 +125,10 @@ def test_touch_points_alone_hold_the_base_and_one_length_for_the_scale():
     assert np.abs(places - data.meta["places"]).max() < 5e-3
     section = _estimated_section(res)  # the report's table of them
     assert 'id="estimated"' in section and "<code>point.P8.z</code>" in section and section.count("<tr") == 1 + 24
+    # no position uncertainty in a base frame the data do not have: withheld, with the reason
+    pw = res.predicted_workspace()
+    assert "rms_mm" not in pw and pw["withheld"].startswith(NO_FRAME) and scale[0] in pw["withheld"]
+    assert predicted_text(pw).startswith("predicted uncertainty of the calibrated model: withheld (")
 
 
 def test_an_artifact_gives_the_scale_distances_at_the_noise_floor():
@@ -240,6 +245,7 @@ def test_measured_points_and_touches_in_one_fit_give_the_frame_and_the_scale():
     assert res.success and {"base.x", "base.yaw", "theta2"} <= set(res.identified)
     assert not any(why.startswith((NO_FRAME, NO_SCALE, NO_TURN)) for why in res.unidentifiable.values())
     assert _distance_error(res.robot, real) < 3e-5
+    assert "rms_mm" in res.predicted_workspace()  # measured points give the frame: a figure again
     # the places, in the measurement frame now, where the actual robot put them
     places = np.array([[res.block_params[f"point.P{i}.{k}"] for k in "xyz"] for i in range(1, 5)])
     assert np.abs(places - touches.meta["places"]).max() < 1e-4

@@ -112,6 +112,7 @@ class CalibrationResult:
     block_std_errors: dict = field(default_factory=dict)  # ... and their standard errors
     block_unidentifiable: dict = field(default_factory=dict)  # ... those held, name -> why
     blocks: tuple = ()  # the residual blocks fitted
+    held_by_kind: dict = field(default_factory=dict)  # name -> why the kind of data holds it (Block.holds)
 
     def intervals(self, level: float = 0.95) -> dict:
         """Half-widths of the ``level`` confidence intervals of the identified parameters
@@ -150,9 +151,26 @@ class CalibrationResult:
         covariance carried to ``n`` configurations drawn within the joint limits (``seed``),
         in the measurement noise that the residuals show (see docs/conventions.md)."""
         key = (n, seed)
+        why = self._unchecked_frame()
+        if why:  # no figure that nothing can check: ``withheld`` says why
+            return {"n": n, "seed": seed, "withheld": why}
         if key not in self._predicted:  # the summary and the report ask for the same numbers
-                self._predicted[key] = {**predicted_workspace_error(self, n=n, rng=seed), "seed": seed}
+            self._predicted[key] = {**predicted_workspace_error(self, n=n, rng=seed), "seed": seed}
         return dict(self._predicted[key])
+
+    def _unchecked_frame(self) -> str:
+        """Why a position uncertainty in the base frame means nothing here, or '': where the
+        kind of data holds the base (touch rows carry no measurement frame), positions are
+        known relative to the touched places only, and what such data can show (distances
+        between tool positions) is no check of it."""
+        base = [n for n in self.held_by_kind if n.startswith("base.")]
+        if not base:
+            return ""
+        scale = [n for n, why in self.held_by_kind.items() if not n.startswith("base.") and "scale" in why]
+        return (f"{self.held_by_kind[base[0]]}: a position uncertainty in the base frame cannot be "
+                "checked against what these data show (distances between tool positions)"
+                + (f", and it would leave out the error of {', '.join(scale)}, held for the scale"
+                   if scale else ""))
 
     def summary(self) -> dict:
         """Plain numbers (JSON-ready) of the fit."""
@@ -471,7 +489,8 @@ def _result(fit, nominal, data, held_given, errors, method, loss, drop_outliers,
         held_joints={int(j): float(data.q[0, j]) for j in np.flatnonzero(np.ptp(data.q, axis=0) < CONSTANT_JOINT)},
         block_params=dict(fit.own),
         block_std_errors={n: fit.std_errors[n] for n in fit.own if n in fit.std_errors},
-        block_unidentifiable={n: why for n, why in fit.unidentifiable.items() if n not in mine})
+        block_unidentifiable={n: why for n, why in fit.unidentifiable.items() if n not in mine},
+        held_by_kind=dict(by_kind or {}))
 
 
 def _gauss_newton(fun, jac, x, max_iter, tol=1e-13):

@@ -118,7 +118,10 @@ def cv_text(cv, seed=None) -> str:
 
 
 def predicted_text(pw) -> str:
-    """A :func:`predicted_workspace_error` in words, saying which joint ranges it covers."""
+    """A :func:`predicted_workspace_error` in words, saying which joint ranges it covers (or
+    why it is withheld)."""
+    if pw.get("withheld"):
+        return f"predicted uncertainty of the calibrated model: withheld ({pw['withheld']})"
     where = "within the limits"
     if pw.get("held_joints"):
         held = ", ".join(f"{n} at {v:.6g}" for n, v in pw["held_joints"].items())
