@@ -295,3 +295,34 @@ def test_cli_plans_touches_and_refuses_too_few(tmp_path, capsys):
     assert main(["plan", "--robot", "ur5", "--touch-points", "3", "--touches-per-point", "1",
                  "--out", str(tmp_path / "t2.csv")]) == 2
     assert "a place needs at least 2 touches" in capsys.readouterr().err and not (tmp_path / "t2.csv").exists()
+
+
+@pytest.mark.parametrize("artifact", [True, False], ids=["artifact", "no artifact"])
+def test_touch_fits_standard_errors_hold_in_a_monte_carlo(artifact):
+    """The parameters' standard errors of a touch fit against the truth, as tests/calibration/
+    test_uncertainty.py checks them for measured points: the truth perturbs the parameters
+    such data identify (0.3 mm, 0.03 deg), 40 replicates (seeds 1000-1039 for the arm, 100-139
+    for the touches), 8 places x 6 touches, 0.01 mm probe noise. Measured: mean z^2 1.02 and
+    0.95, 95 % coverage 94.5 % and 95.0 %."""
+    nominal = kinecal.load_robot("ur5")
+    rot = kinecal.model.matrix_from_rotvec(np.random.default_rng(6).normal(size=3))
+
+    def touches(robot, seed):
+        data = simulate_touches(robot, 8, 6, seed, noise=1e-5)
+        if not artifact:
+            return data
+        layout = (data.meta["places"] - 0.3) @ rot
+        return with_artifact(data, Artifact("point", data.labels["point"], layout, np.zeros(8), "plate"))
+
+    names = list(kinecal.calibrate(nominal, touches(nominal, 99)).identified)
+    angle = np.array([nominal.is_angle[nominal.index(n)] for n in names])
+    z = []
+    for s in range(40):
+        rng = np.random.default_rng(1000 + s)
+        actual = nominal.with_params(np.array([nominal.param(n) for n in names])
+                                     + rng.normal(0.0, np.where(angle, np.radians(0.03), 0.3e-3)), names)
+        res = kinecal.calibrate(nominal, touches(actual, 100 + s))
+        z += [(res.robot.param(n) - actual.param(n)) / res.std_errors[n] for n in res.identified if n in names]
+    z = np.array(z)
+    assert 0.75 < np.mean(z ** 2) < 1.33
+    assert 0.90 < np.mean(np.abs(z) < 1.96) < 0.99
