@@ -134,6 +134,16 @@ def own_start(robot: Robot, data: Any, blocks: Sequence[Block]) -> np.ndarray:
     return np.concatenate(parts) if parts else np.zeros(0)
 
 
+def own_parts(blocks: Sequence[Block], own: np.ndarray) -> list:
+    """``(offset, own_b)`` for each block: where its own unknowns start in ``own`` (the
+    :func:`own_names` order) and their values."""
+    out, off = [], 0
+    for b in blocks:
+        out.append((off, own[off:off + len(b.names)]))
+        off += len(b.names)
+    return out
+
+
 def parameter_names(robot: Robot, blocks: Sequence[Block]) -> list:
     """Every unknown of a calibration: the robot's parameters, then the blocks' own."""
     return list(robot.param_names) + own_names(blocks)
@@ -182,9 +192,7 @@ def block_residuals(robot: Robot, data: Any, blocks: Sequence[Block] | None = No
         T = forward_kinematics(robot, data.q)
     rs: list = []
     Js: list = []
-    off = 0
-    for b in blocks:
-        u = own[off:off + len(b.names)]
+    for b, (off, u) in zip(blocks, own_parts(blocks, own)):
         e, dx, du = b.errors(data, T, Jx, u, jacobian)
         s = np.asarray(b.sigma(data), dtype=float)[:, None]
         rs.append(e / s)
@@ -198,7 +206,6 @@ def block_residuals(robot: Robot, data: Any, blocks: Sequence[Block] | None = No
                 if mine.any() and du is not None:
                     Jb[:, :, opos[mine]] = du[:, :, ocols[mine] - off]
             Js.append((Jb / s[:, :, None]).reshape(n * b.dim, c))
-        off += len(b.names)
     return rs, (Js if jacobian else None)
 
 
@@ -239,10 +246,9 @@ def block_errors(robot: Robot, data: Any, blocks: Sequence[Block] | None = None,
     blocks = blocks_for(data) if blocks is None else blocks
     own = own_start(robot, data, blocks) if own is None else own
     T = forward_kinematics(robot, data.q)
-    out, off = [], 0
-    for b in blocks:
-        e = b.errors(data, T, None, own[off:off + len(b.names)], False)[0]
-        off += len(b.names)
+    out = []
+    for b, (_, u) in zip(blocks, own_parts(blocks, own)):
+        e = b.errors(data, T, None, u, False)[0]
         out.append((b.rows(data), np.sqrt(np.sum(e ** 2, axis=1))))
     return out
 

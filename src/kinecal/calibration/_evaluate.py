@@ -7,7 +7,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ._blocks import blocks_for, own_names, own_start
+from ._blocks import blocks_for, own_names, own_parts, own_start
 from ._identifiability import row_errors
 from ._identify import calibrate
 from ._markers import MarkerBlock, body_rotation_errors, marker_errors
@@ -80,12 +80,8 @@ def point_errors(robot: Robot, data: Measurements, blocks: Sequence[Block] | Non
     :func:`marker_errors`' business. ``blocks``, ``own``: as :func:`evaluate`'s."""
     blocks = blocks_for(data) if blocks is None else blocks
     own = own_start(robot, data, blocks) if own is None else np.asarray(own, dtype=float)
-    keep, parts, off = [], [], 0
-    for b in blocks:
-        if not isinstance(b, MarkerBlock):
-            keep.append(b)
-            parts.append(own[off:off + len(b.names)])
-        off += len(b.names)
+    kept = [(b, u) for b, (_, u) in zip(blocks, own_parts(blocks, own)) if not isinstance(b, MarkerBlock)]
+    keep, parts = [b for b, _ in kept], [u for _, u in kept]
     pos, ang = row_errors(robot, data, keep, np.concatenate(parts) if parts else np.zeros(0))
     return np.where(covered(data, keep), pos, np.nan), ang
 

@@ -111,6 +111,15 @@ def add_points_args(p):
                    help="--points: how its columns are separated (default: told from its first line)")
 
 
+def add_measurement_args(p):
+    """The options of a command that reads a measurement file: units and joint space, a
+    separate points file, column names, an artifact (``calibrate`` and ``evaluate``)."""
+    add_data_args(p)
+    add_points_args(p)
+    add_columns_arg(p)
+    add_artifact_arg(p)
+
+
 def load_data_arg(args, robot, path):
     from ..model._axes import in_space, measurements_in_model, resolve_joint_space
     from ..formats._data import read_measurements
@@ -818,10 +827,7 @@ def _register_calibrate(sub):
                         "file's sigma_r column, else 0.0573, i.e. 1 mrad)")
     p.add_argument("--report", metavar="HTML", help="also write a self-contained HTML report")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
-    add_data_args(p)
-    add_points_args(p)
-    add_columns_arg(p)
-    add_artifact_arg(p)
+    add_measurement_args(p)
     p.set_defaults(func=cmd_calibrate)
 
 
@@ -832,10 +838,7 @@ def _register_evaluate(sub):
     add_urdf_args(p)
     p.add_argument("--worst", type=int, metavar="N", help="also list the N rows with the largest errors")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
-    add_data_args(p)
-    add_points_args(p)
-    add_columns_arg(p)
-    add_artifact_arg(p)
+    add_measurement_args(p)
     p.set_defaults(func=cmd_evaluate)
 
 
